@@ -1,0 +1,14 @@
+#include "seampilot/core/error.h"
+
+namespace seampilot {
+
+void throwContractError(const char* file, int line, const std::string& message) {
+  throw ContractError(detail::concat(file, ":", line, ": ", message));
+}
+
+const std::string& Status::message() const {
+  static const std::string kOk = "ok";
+  return message_ ? *message_ : kOk;
+}
+
+}  // namespace seampilot
