@@ -8,7 +8,7 @@ void throwContractError(const char* file, int line, const std::string& message) 
 
 const std::string& Status::message() const {
   static const std::string kOk = "ok";
-  return message_ ? *message_ : kOk;
+  return message_.empty() ? kOk : message_;
 }
 
 }  // namespace seampilot

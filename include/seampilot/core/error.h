@@ -10,7 +10,6 @@
 #include <stdexcept>
 #include <string>
 #include <utility>
-#include <variant>
 
 namespace seampilot {
 
@@ -26,56 +25,55 @@ class Status {
  public:
   Status() = default;
   static Status ok() { return Status(); }
-  static Status error(std::string message) { return Status(std::move(message)); }
+  // An empty message still makes an error (it becomes "unknown error").
+  static Status error(std::string message) {
+    return Status(message.empty() ? std::string("unknown error") : std::move(message));
+  }
 
-  [[nodiscard]] bool isOk() const { return !message_.has_value(); }
+  [[nodiscard]] bool isOk() const { return message_.empty(); }
   explicit operator bool() const { return isOk(); }
   [[nodiscard]] const std::string& message() const;
 
  private:
   explicit Status(std::string message) : message_(std::move(message)) {}
-  std::optional<std::string> message_;
+  std::string message_;  // empty when ok
 };
 
 // A value or the Status that says why there is none.
 template <typename T>
 class Result {
  public:
-  Result(T value) : storage_(std::move(value)) {}  // NOLINT(google-explicit-constructor)
-  Result(Status status) : storage_(std::move(status)) {  // NOLINT(google-explicit-constructor)
-    if (std::get<Status>(storage_).isOk()) {
-      throwContractError(__FILE__, __LINE__, "Result built from an ok Status without a value");
-    }
+  Result(T value) : value_(std::move(value)) {}  // NOLINT(google-explicit-constructor)
+  Result(Status status) : status_(std::move(status)) {  // NOLINT(google-explicit-constructor)
+    if (status_.isOk()) throwContractError(__FILE__, __LINE__, "Result built from an ok Status without a value");
   }
 
-  [[nodiscard]] bool isOk() const { return std::holds_alternative<T>(storage_); }
+  [[nodiscard]] bool isOk() const { return value_.has_value(); }
   explicit operator bool() const { return isOk(); }
 
   [[nodiscard]] const T& value() const& {
     if (!isOk()) throwContractError(__FILE__, __LINE__, "Result::value() on an error: " + message());
-    return std::get<T>(storage_);
+    return *value_;
   }
   [[nodiscard]] T& value() & {
     if (!isOk()) throwContractError(__FILE__, __LINE__, "Result::value() on an error: " + message());
-    return std::get<T>(storage_);
+    return *value_;
   }
   [[nodiscard]] T&& value() && {
     if (!isOk()) throwContractError(__FILE__, __LINE__, "Result::value() on an error: " + message());
-    return std::get<T>(std::move(storage_));
+    return std::move(*value_);
   }
   const T& operator*() const& { return value(); }
   T& operator*() & { return value(); }
   const T* operator->() const { return &value(); }
   T* operator->() { return &value(); }
 
-  [[nodiscard]] Status status() const { return isOk() ? Status::ok() : std::get<Status>(storage_); }
-  [[nodiscard]] const std::string& message() const {
-    static const std::string kEmpty;
-    return isOk() ? kEmpty : std::get<Status>(storage_).message();
-  }
+  [[nodiscard]] const Status& status() const { return status_; }
+  [[nodiscard]] const std::string& message() const { return status_.message(); }
 
  private:
-  std::variant<T, Status> storage_;
+  std::optional<T> value_;
+  Status status_;  // ok exactly when value_ holds a value
 };
 
 namespace detail {
