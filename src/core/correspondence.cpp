@@ -1,0 +1,685 @@
+#include "seampilot/core/correspondence.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+namespace seampilot {
+
+const char* viewRoleName(ViewRole role) { return role == ViewRole::kLeft ? "left" : "right"; }
+
+size_t SeamCorrespondence::pointCount() const {
+  size_t count = 0;
+  for (const auto& polyline : polylines) count += polyline.size();
+  return count;
+}
+
+// ---- PSVS ----
+
+PsvsMatchGeometry::PsvsMatchGeometry(const PsvsParameters& parameters, DepthRange range)
+    : model_(parameters), range_(range) {
+  SP_CHECK(range.min_mm > 0 && range.max_mm > range.min_mm, "depth range must satisfy 0 < min < max");
+}
+
+PsvsPixelPair PsvsMatchGeometry::pair(ViewRole role, const cv::Point2d& reference, const cv::Point2d& other) const {
+  const Eigen::Vector2d ref(reference.x, reference.y), oth(other.x, other.y);
+  return role == ViewRole::kLeft ? PsvsPixelPair{ref, oth} : PsvsPixelPair{oth, ref};
+}
+
+namespace {
+// The point at depth z (OpenCV frame) on the ray of a virtual camera through a pixel.
+Eigen::Vector3d pointOnRay(const Eigen::Vector3d& centre, double a_u, double a_v, double u0, double v0,
+                           const cv::Point2d& pixel, double z) {
+  const double depth = z - centre.z();
+  return {centre.x() + (pixel.x - u0) / a_u * depth, centre.y() + (pixel.y - v0) / a_v * depth, z};
+}
+}  // namespace
+
+std::pair<double, double> PsvsMatchGeometry::offsetRange(ViewRole role, const cv::Point2d& reference) const {
+  const auto& p = model_.parameters();
+  const bool ref_left = role == ViewRole::kLeft;
+  const Eigen::Vector3d centre = ref_left ? model_.leftCentre() : model_.rightCentre();
+  const double u0 = ref_left ? p.u_l0 : p.u_r0;
+  double low = std::numeric_limits<double>::infinity(), high = -low;
+  for (double z : {range_.min_mm, range_.max_mm}) {
+    const auto pixels = model_.project(pointOnRay(centre, p.a_u, p.a_v, u0, p.v_0, reference, z));
+    if (!pixels) continue;
+    const double other_u = ref_left ? pixels->right.x() : pixels->left.x();
+    low = std::min(low, other_u - reference.x);
+    high = std::max(high, other_u - reference.x);
+  }
+  return {low, high};
+}
+
+double PsvsMatchGeometry::otherRow(ViewRole role, const cv::Point2d& reference, double other_u) const {
+  const auto& p = model_.parameters();
+  if (p.l == 0.0) return reference.y;
+  // Triangulate with the rows taken equal, then see where the other view images the point.
+  const auto point = model_.triangulate(pair(role, reference, {other_u, reference.y}));
+  if (!point) return reference.y;
+  const auto pixels = model_.project(*point);
+  if (!pixels) return reference.y;
+  return role == ViewRole::kLeft ? pixels->right.y() : pixels->left.y();
+}
+
+Result<TriangulatedMatch> PsvsMatchGeometry::triangulate(ViewRole role, const cv::Point2d& reference,
+                                                         const cv::Point2d& other) const {
+  const PsvsPixelPair pixels = pair(role, reference, other);
+  auto point = model_.triangulate(pixels);
+  if (!point) return point.status();
+  TriangulatedMatch match{*point, 0.0};
+  if (const auto back = model_.project(*point)) {
+    match.reprojection_px = std::sqrt(((back->left - pixels.left).squaredNorm() + (back->right - pixels.right).squaredNorm()) / 4);
+  }
+  return match;
+}
+
+double PsvsMatchGeometry::depthSigma(ViewRole role, const cv::Point2d& reference, const cv::Point2d& other,
+                                     double sigma_disparity_px) const {
+  return model_.depthSigma(pair(role, reference, other), sigma_disparity_px);
+}
+
+// ---- Rectified stereo ----
+
+RectifiedStereoGeometry::RectifiedStereoGeometry(const StereoRectification& rectification, DepthRange range)
+    : range_(range) {
+  SP_CHECK(rectification.P1.rows == 3 && rectification.P1.cols == 4 && rectification.P2.rows == 3 &&
+               rectification.P2.cols == 4 && rectification.R1.rows == 3 && rectification.R1.cols == 3,
+           "rectification needs P1, P2 (3x4) and R1 (3x3)");
+  SP_CHECK(range.min_mm > 0 && range.max_mm > range.min_mm, "depth range must satisfy 0 < min < max");
+  cv::Mat p1, p2, r1;
+  rectification.P1.convertTo(p1, CV_64F);
+  rectification.P2.convertTo(p2, CV_64F);
+  rectification.R1.convertTo(r1, CV_64F);
+  focal_ = p1.at<double>(0, 0);
+  cx_left_ = p1.at<double>(0, 2);
+  cx_right_ = p2.at<double>(0, 2);
+  cy_ = p1.at<double>(1, 2);
+  SP_CHECK(focal_ > 0 && std::abs(p2.at<double>(1, 3)) < 1e-9 * std::max(1.0, std::abs(p2.at<double>(0, 3))),
+           "rectification must be horizontal (P2 with a baseline along x only)");
+  baseline_ = -p2.at<double>(0, 3) / focal_;  // P2(0,3) = -f * B for the left camera at the origin
+  SP_CHECK(baseline_ > 0, "P2's baseline must put the right camera to the right of the left one");
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) left_from_rectified_(r, c) = r1.at<double>(c, r);
+}
+
+std::pair<double, double> RectifiedStereoGeometry::offsetRange(ViewRole role, const cv::Point2d&) const {
+  // u_right - u_left = (cx_right - cx_left) - f B / Z.
+  const double near = (cx_right_ - cx_left_) - focal_ * baseline_ / range_.min_mm;
+  const double far = (cx_right_ - cx_left_) - focal_ * baseline_ / range_.max_mm;
+  if (role == ViewRole::kLeft) return {near, far};
+  return {-far, -near};
+}
+
+Result<TriangulatedMatch> RectifiedStereoGeometry::triangulate(ViewRole role, const cv::Point2d& reference,
+                                                               const cv::Point2d& other) const {
+  const cv::Point2d left = role == ViewRole::kLeft ? reference : other;
+  const cv::Point2d right = role == ViewRole::kLeft ? other : reference;
+  const double disparity = (left.x - cx_left_) - (right.x - cx_right_);
+  if (!(disparity > 0)) {
+    return Status::error(detail::concat("disparity ", disparity, " px is not positive: point at infinity or behind the rig"));
+  }
+  const double z = focal_ * baseline_ / disparity;
+  const double y_mean = 0.5 * (left.y + right.y);
+  const Eigen::Vector3d rectified((left.x - cx_left_) * z / focal_, (y_mean - cy_) * z / focal_, z);
+  TriangulatedMatch match{left_from_rectified_ * rectified, 0.0};
+  // Reprojection: the rows differ by (left.y - right.y); columns are exact by construction.
+  match.reprojection_px = std::abs(left.y - right.y) / 2;
+  return match;
+}
+
+double RectifiedStereoGeometry::depthSigma(ViewRole role, const cv::Point2d& reference, const cv::Point2d& other,
+                                           double sigma_disparity_px) const {
+  const cv::Point2d left = role == ViewRole::kLeft ? reference : other;
+  const cv::Point2d right = role == ViewRole::kLeft ? other : reference;
+  const double disparity = (left.x - cx_left_) - (right.x - cx_right_);
+  const double z = focal_ * baseline_ / disparity;
+  return z * z * sigma_disparity_px / (focal_ * baseline_);
+}
+
+// ---- The algorithm ----
+
+namespace {
+
+struct RowColumns {
+  int first_row = 0;
+  std::vector<std::vector<int>> columns;  // sorted per row
+
+  const std::vector<int>* row(int y) const {
+    const int index = y - first_row;
+    if (index < 0 || index >= static_cast<int>(columns.size())) return nullptr;
+    return &columns[static_cast<size_t>(index)];
+  }
+};
+
+// Edge columns per row inside a window, minus the excluded pixels.
+RowColumns indexEdges(const cv::Mat& edges, int row_begin, int row_end, int col_begin, int col_end,
+                      const RowColumns* exclude) {
+  RowColumns index;
+  row_begin = std::max(row_begin, 0);
+  row_end = std::min(row_end, edges.rows - 1);
+  col_begin = std::max(col_begin, 0);
+  col_end = std::min(col_end, edges.cols - 1);
+  index.first_row = row_begin;
+  index.columns.resize(static_cast<size_t>(std::max(0, row_end - row_begin + 1)));
+  for (int y = row_begin; y <= row_end; ++y) {
+    const uchar* row = edges.ptr<uchar>(y);
+    auto& out = index.columns[static_cast<size_t>(y - row_begin)];
+    const std::vector<int>* excluded = exclude ? exclude->row(y) : nullptr;
+    for (int x = col_begin; x <= col_end; ++x) {
+      if (!row[x]) continue;
+      if (excluded && std::binary_search(excluded->begin(), excluded->end(), x)) continue;
+      out.push_back(x);
+    }
+  }
+  return index;
+}
+
+RowColumns indexPixels(const std::vector<cv::Point>& pixels) {
+  RowColumns index;
+  int low = std::numeric_limits<int>::max(), high = std::numeric_limits<int>::min();
+  for (const auto& p : pixels) {
+    low = std::min(low, p.y);
+    high = std::max(high, p.y);
+  }
+  index.first_row = low;
+  index.columns.resize(static_cast<size_t>(high - low + 1));
+  for (const auto& p : pixels) index.columns[static_cast<size_t>(p.y - low)].push_back(p.x);
+  for (auto& row : index.columns) {
+    std::sort(row.begin(), row.end());
+    row.erase(std::unique(row.begin(), row.end()), row.end());
+  }
+  return index;
+}
+
+// Column of `row` nearest to `x` (row must not be empty).
+int nearestColumn(const std::vector<int>& row, double x) {
+  auto it = std::lower_bound(row.begin(), row.end(), static_cast<int>(std::floor(x)));
+  if (it == row.end()) return row.back();
+  if (it == row.begin()) return *it;
+  const int after = *it, before = *(it - 1);
+  return (x - before <= after - x) ? before : after;
+}
+
+cv::Point2d tangentAt(const std::vector<cv::Point>& pixels, size_t i, bool closed) {
+  constexpr long kReach = 3;
+  const long n = static_cast<long>(pixels.size());
+  if (n < 2) return {1, 0};
+  long a = static_cast<long>(i) - kReach, b = static_cast<long>(i) + kReach;
+  if (closed) {
+    a = ((a % n) + n) % n;
+    b = b % n;
+  } else {
+    a = std::max(a, 0L);
+    b = std::min(b, n - 1);
+  }
+  const cv::Point2d d = cv::Point2d(pixels[static_cast<size_t>(b)]) - cv::Point2d(pixels[static_cast<size_t>(a)]);
+  const double norm = std::hypot(d.x, d.y);
+  return norm > 0 ? d / norm : cv::Point2d(1, 0);
+}
+
+struct PropagatedPixel {
+  int x;
+  double offset;
+};
+
+struct LocalFit {
+  double offset = 0;
+  double sigma = 0;
+  double rms = 0;
+  bool ok = false;
+};
+
+// Offset at (u, v) from measured neighbours: affine in (u, v) when they spread in 2D,
+// affine along their main direction otherwise; two rounds of outlier rejection.
+LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<double>& offsets, cv::Point2d at) {
+  LocalFit fit;
+  const size_t n = positions.size();
+  if (n == 0) return fit;
+  if (n == 1) {
+    fit = {offsets[0], 0.1, 0.0, true};
+    return fit;
+  }
+  cv::Point2d mean(0, 0);
+  for (const auto& p : positions) mean += p;
+  mean /= static_cast<double>(n);
+  Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
+  for (const auto& p : positions) {
+    const Eigen::Vector2d d(p.x - mean.x, p.y - mean.y);
+    scatter += d * d.transpose();
+  }
+  scatter /= static_cast<double>(n);
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(scatter);
+  const bool planar = n >= 4 && eigen.eigenvalues()(0) > 0.5;  // px^2 across the main direction
+  const Eigen::Vector2d main_axis = eigen.eigenvectors().col(1);
+  const int parameters = planar ? 3 : 2;
+  std::vector<bool> inlier(n, true);
+  for (int round = 0; round < 3; ++round) {
+    Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+    int used = 0;
+    auto design = [&](const cv::Point2d& p) {
+      const Eigen::Vector2d d(p.x - at.x, p.y - at.y);
+      return planar ? Eigen::Vector3d(1, d.x(), d.y()) : Eigen::Vector3d(1, main_axis.dot(d), 0);
+    };
+    for (size_t k = 0; k < n; ++k) {
+      if (!inlier[k]) continue;
+      const Eigen::Vector3d x = design(positions[k]);
+      normal += x * x.transpose();
+      rhs += x * offsets[k];
+      ++used;
+    }
+    if (used < parameters) return fit;
+    if (!planar) normal(2, 2) = 1.0;  // unused parameter
+    Eigen::LDLT<Eigen::Matrix3d> solver(normal);
+    if (solver.info() != Eigen::Success) return fit;
+    const Eigen::Vector3d beta = solver.solve(rhs);
+    double ssr = 0;
+    std::vector<double> residuals(n);
+    for (size_t k = 0; k < n; ++k) {
+      residuals[k] = offsets[k] - design(positions[k]).dot(beta);
+      if (inlier[k]) ssr += residuals[k] * residuals[k];
+    }
+    const int dof = std::max(1, used - parameters);
+    const double sigma2 = ssr / dof;
+    fit.offset = beta(0);
+    fit.rms = std::sqrt(ssr / used);
+    const Eigen::Matrix3d covariance = solver.solve(Eigen::Matrix3d::Identity());
+    fit.sigma = std::sqrt(std::max(sigma2, 1e-4) * std::max(covariance(0, 0), 0.0));
+    fit.ok = std::isfinite(fit.offset);
+    const double limit = std::max(3.0 * std::sqrt(sigma2), 0.4);
+    bool changed = false;
+    for (size_t k = 0; k < n; ++k) {
+      const bool keep = std::abs(residuals[k]) <= limit;
+      if (keep != inlier[k]) changed = true;
+      inlier[k] = keep;
+    }
+    if (!changed) break;
+  }
+  return fit;
+}
+
+std::optional<double> refineTwice(const cv::Mat& grey, bool along_row, int fixed, double start, SeamProfile profile,
+                                  const SubpixelOptions& options) {
+  auto first = along_row ? refineAlongRow(grey, fixed, start, profile, options)
+                         : refineAlongColumn(grey, fixed, start, profile, options);
+  if (!first) return std::nullopt;
+  auto second = along_row ? refineAlongRow(grey, fixed, *first, profile, options)
+                          : refineAlongColumn(grey, fixed, *first, profile, options);
+  if (!second || std::abs(*second - start) > options.half_window) return std::nullopt;
+  return second;
+}
+
+// Sub-pixel column of the other view's crossing at a fractional row.
+std::optional<double> refineAtRow(const cv::Mat& grey, double row, double start, SeamProfile profile,
+                                  const SubpixelOptions& options) {
+  const int row_floor = static_cast<int>(std::floor(row));
+  const double fraction = row - row_floor;
+  if (fraction < 1e-3) return refineTwice(grey, true, row_floor, start, profile, options);
+  if (fraction > 1 - 1e-3) return refineTwice(grey, true, row_floor + 1, start, profile, options);
+  auto a = refineTwice(grey, true, row_floor, start, profile, options);
+  auto b = refineTwice(grey, true, row_floor + 1, start, profile, options);
+  if (!a || !b) return std::nullopt;
+  return (1 - fraction) * *a + fraction * *b;
+}
+
+}  // namespace
+
+Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::vector<cv::Point>& seam_pixels,
+                                          const MatchGeometry& geometry, const CorrespondenceOptions& options) {
+  if (options.max_seeds < 2 || options.max_seeds > 100) {
+    return Status::error(detail::concat("max seeds = ", options.max_seeds, ": must be in 2..100"));
+  }
+  if (seam_pixels.empty()) return Status::error("the seam has no pixels");
+  for (const cv::Mat* image : {&images.reference_grey, &images.other_grey, &images.reference_edges, &images.other_edges}) {
+    if (image->empty()) return Status::error("an input image is empty");
+    if (image->size() != images.reference_grey.size()) {
+      return Status::error(detail::concat("image sizes differ: ", image->cols, "x", image->rows, " vs ",
+                                          images.reference_grey.cols, "x", images.reference_grey.rows));
+    }
+  }
+  if (images.reference_edges.type() != CV_8UC1 || images.other_edges.type() != CV_8UC1) {
+    return Status::error("edge images must be 8-bit, one channel");
+  }
+  const cv::Rect bounds(0, 0, images.reference_grey.cols, images.reference_grey.rows);
+  for (const auto& p : seam_pixels) {
+    if (!bounds.contains(p)) return Status::error(detail::concat("seam pixel (", p.x, ", ", p.y, ") is off the image"));
+  }
+
+  SeamCorrespondence result;
+  const std::vector<OrderedPolyline> ordered = orderSeam(seam_pixels, options.order);
+  const RowColumns seam_rows = indexPixels(seam_pixels);
+  cv::Point2d centroid(0, 0);
+  int min_x = bounds.width, max_x = 0;
+  for (const auto& p : seam_pixels) {
+    centroid += cv::Point2d(p);
+    min_x = std::min(min_x, p.x);
+    max_x = std::max(max_x, p.x);
+  }
+  centroid /= static_cast<double>(seam_pixels.size());
+
+  // Candidate roles and their offset ranges (with a margin for the spread of the seam).
+  std::vector<ViewRole> roles;
+  if (options.reference_role) {
+    roles.push_back(*options.reference_role);
+  } else if (geometry.sharedImage()) {
+    roles = {ViewRole::kLeft, ViewRole::kRight};
+  } else {
+    roles.push_back(ViewRole::kLeft);
+  }
+  double global_low = std::numeric_limits<double>::infinity(), global_high = -global_low;
+  std::vector<std::pair<double, double>> ranges;
+  for (ViewRole role : roles) {
+    auto range = geometry.offsetRange(role, centroid);
+    range.first -= 3;
+    range.second += 3;
+    ranges.push_back(range);
+    global_low = std::min(global_low, range.first);
+    global_high = std::max(global_high, range.second);
+  }
+  if (!std::isfinite(global_low) || !std::isfinite(global_high)) return Status::error("the rig gives no offset range");
+
+  // Other-view edges in the band the seam can map to.
+  const int row_margin = 3;
+  const RowColumns other_edges = indexEdges(
+      images.other_edges, seam_rows.first_row - row_margin,
+      seam_rows.first_row + static_cast<int>(seam_rows.columns.size()) - 1 + row_margin,
+      static_cast<int>(std::floor(min_x + global_low)), static_cast<int>(std::ceil(max_x + global_high)),
+      geometry.sharedImage() ? &seam_rows : nullptr);
+
+  // 1. Histogram of offsets (seed 000 §2.2).
+  const int base = static_cast<int>(std::floor(global_low));
+  std::vector<int> counts(static_cast<size_t>(std::ceil(global_high) - base + 1), 0);
+  auto inSomeRange = [&](double offset) {
+    for (const auto& range : ranges) {
+      if (offset >= range.first && offset <= range.second) return true;
+    }
+    return false;
+  };
+  std::vector<cv::Point> ordered_pixels;
+  for (const auto& polyline : ordered) ordered_pixels.insert(ordered_pixels.end(), polyline.pixels.begin(), polyline.pixels.end());
+  for (const auto& p : ordered_pixels) {
+    const auto* row = other_edges.row(p.y);
+    if (!row) continue;
+    auto it = std::lower_bound(row->begin(), row->end(), static_cast<int>(std::floor(p.x + global_low)));
+    for (; it != row->end() && *it <= p.x + global_high; ++it) {
+      const double offset = *it - p.x;
+      if (inSomeRange(offset)) ++counts[static_cast<size_t>(*it - p.x - base)];
+    }
+  }
+  // Candidate peaks: local maxima of the 3-bin smoothed histogram, strongest first. The
+  // strongest is the seed's choice; clutter in the edge image (texture, plate borders) can
+  // outvote a seam whose disparity varies along it, so the best few peaks are each
+  // propagated and the one whose edge covers most of the seam's rows wins.
+  std::vector<int> smoothed(counts.size(), 0);
+  for (size_t i = 0; i < counts.size(); ++i) {
+    smoothed[i] = counts[i] + (i > 0 ? counts[i - 1] : 0) + (i + 1 < counts.size() ? counts[i + 1] : 0);
+  }
+  std::vector<int> peaks;
+  for (size_t i = 0; i < smoothed.size(); ++i) {
+    if (smoothed[i] == 0) continue;
+    const bool left_ok = i == 0 || smoothed[i] >= smoothed[i - 1];
+    const bool right_ok = i + 1 == smoothed.size() || smoothed[i] > smoothed[i + 1];
+    if (left_ok && right_ok) peaks.push_back(static_cast<int>(i));
+  }
+  std::sort(peaks.begin(), peaks.end(), [&](int a, int b) { return smoothed[static_cast<size_t>(a)] > smoothed[static_cast<size_t>(b)]; });
+  std::vector<int> distinct_peaks;
+  for (int peak : peaks) {
+    bool near_other = false;
+    for (int chosen : distinct_peaks) near_other = near_other || std::abs(chosen - peak) < 5;
+    if (!near_other) distinct_peaks.push_back(peak);
+    if (distinct_peaks.size() == 8) break;
+  }
+  if (distinct_peaks.empty()) {
+    return Status::error("no edge in the other view within the rig's disparity range: no correspondence found");
+  }
+
+  // Propagation window.
+  const int window_x0 = std::max(0, static_cast<int>(std::floor(min_x + global_low)) - 2);
+  const int window_x1 = std::min(bounds.width - 1, static_cast<int>(std::ceil(max_x + global_high)) + 2);
+  const int window_y0 = std::max(0, other_edges.first_row);
+  const int window_y1 = std::min(bounds.height - 1, other_edges.first_row + static_cast<int>(other_edges.columns.size()) - 1);
+  if (window_x1 < window_x0 || window_y1 < window_y0) return Status::error("the offset range leaves the image");
+  auto is_edge = [&](int x, int y) {
+    const auto* row = other_edges.row(y);
+    return row && std::binary_search(row->begin(), row->end(), x);
+  };
+
+  struct Candidate {
+    double offset = 0;
+    int seed_count = 0;
+    std::vector<std::pair<cv::Point, double>> reached;  // other-view pixel and its offset
+    int covered_rows = 0;
+  };
+  auto propagate = [&](double peak_offset) {
+    Candidate candidate;
+    candidate.offset = peak_offset;
+    // 2. Seeds: pairs at the peak offset, spread along the seam.
+    std::vector<std::pair<cv::Point, cv::Point>> pairs;
+    for (const auto& p : ordered_pixels) {
+      const auto* row = other_edges.row(p.y);
+      if (!row) continue;
+      auto it = std::lower_bound(row->begin(), row->end(), static_cast<int>(std::floor(p.x + peak_offset - 1)));
+      for (; it != row->end() && *it <= p.x + peak_offset + 1; ++it) pairs.push_back({p, {*it, p.y}});
+    }
+    if (pairs.empty()) return candidate;
+    const size_t seed_count = std::min<size_t>(static_cast<size_t>(options.max_seeds), pairs.size());
+    cv::Mat1b visited = cv::Mat1b::zeros(window_y1 - window_y0 + 1, window_x1 - window_x0 + 1);
+    auto& queue = candidate.reached;
+    for (size_t k = 0; k < seed_count; ++k) {
+      const auto& [ref, other] = pairs[k * pairs.size() / seed_count];
+      if (other.x < window_x0 || other.x > window_x1) continue;
+      uchar& mark = visited(other.y - window_y0, other.x - window_x0);
+      if (mark) continue;
+      mark = 1;
+      queue.push_back({other, static_cast<double>(other.x - ref.x)});
+    }
+    candidate.seed_count = static_cast<int>(queue.size());
+    // 3. Propagation along the other view's connected edge, the offset kept continuous.
+    const size_t max_propagated = 6 * seam_pixels.size() + 100;
+    for (size_t head = 0; head < queue.size() && queue.size() < max_propagated; ++head) {
+      const auto [pixel, offset] = queue[head];
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int x = pixel.x + dx, y = pixel.y + dy;
+          if ((dx == 0 && dy == 0) || x < window_x0 || x > window_x1 || y < window_y0 || y > window_y1) continue;
+          uchar& mark = visited(y - window_y0, x - window_x0);
+          if (mark || !is_edge(x, y)) continue;
+          const auto* ref_row = seam_rows.row(y);
+          if (!ref_row || ref_row->empty()) continue;
+          const int ref_x = nearestColumn(*ref_row, x - offset);
+          const double new_offset = x - ref_x;
+          if (std::abs(new_offset - offset) > options.propagation_step_px + 1.0) continue;
+          mark = 1;
+          queue.push_back({{x, y}, new_offset});
+        }
+      }
+    }
+    std::vector<uchar> row_seen(seam_rows.columns.size(), 0);
+    for (const auto& [pixel, offset] : queue) {
+      const int index = pixel.y - seam_rows.first_row;
+      if (index >= 0 && index < static_cast<int>(row_seen.size())) row_seen[static_cast<size_t>(index)] = 1;
+    }
+    candidate.covered_rows = static_cast<int>(std::count(row_seen.begin(), row_seen.end(), 1));
+    return candidate;
+  };
+
+  Candidate best;
+  for (int peak : distinct_peaks) {
+    Candidate candidate = propagate(base + peak);
+    // The seam's copy covers its rows with about as many pixels as the seam has; a leak
+    // into clutter (texture, plate borders) reaches many more.
+    auto score_of = [&](const Candidate& c) {
+      if (c.reached.empty()) return 0.0;
+      const double a = static_cast<double>(c.reached.size()), b = static_cast<double>(seam_pixels.size());
+      return c.covered_rows * std::min(a, b) / std::max(a, b);
+    };
+    const double score = score_of(candidate), best_score = score_of(best);
+    if (score > best_score) best = std::move(candidate);
+  }
+  if (best.reached.empty()) return Status::error("no seed found at the histogram's peaks: no correspondence found");
+  const double peak_offset = best.offset;
+  result.seed_offset = peak_offset;
+  result.seed_count = best.seed_count;
+  ViewRole role = roles.front();
+  for (size_t r = 0; r < roles.size(); ++r) {
+    if (peak_offset >= ranges[r].first && peak_offset <= ranges[r].second) {
+      role = roles[r];
+      break;
+    }
+  }
+  result.reference_role = role;
+  std::vector<std::vector<PropagatedPixel>> propagated(other_edges.columns.size());
+  for (const auto& [pixel, offset] : best.reached) {
+    result.other_pixels.push_back(pixel);
+    const int index = pixel.y - other_edges.first_row;
+    if (index >= 0 && index < static_cast<int>(propagated.size())) propagated[static_cast<size_t>(index)].push_back({pixel.x, offset});
+  }
+
+  // 4. Sub-pixel measurement along each ordered polyline.
+  const SeamProfile profile = options.profile == SeamProfile::kAuto
+                                  ? classifySeamProfile(images.reference_grey, seam_pixels, options.subpixel)
+                                  : options.profile;
+  const double min_sine = std::sin(options.min_scanline_angle_deg * M_PI / 180.0);
+  size_t measured_total = 0;
+  for (const auto& polyline : ordered) {
+    const size_t n = polyline.pixels.size();
+    std::vector<MatchedPoint> points(n);
+    std::vector<bool> measured(n, false);
+    double previous_offset = std::numeric_limits<double>::quiet_NaN();
+    for (size_t i = 0; i < n; ++i) {
+      const cv::Point p = polyline.pixels[i];
+      MatchedPoint& point = points[i];
+      point.reference = cv::Point2d(p);
+      point.measured_offset = std::numeric_limits<double>::quiet_NaN();
+      const cv::Point2d tangent = tangentAt(polyline.pixels, i, polyline.closed);
+      if (std::abs(tangent.y) < min_sine) {
+        // Along the scanline: refine across it (vertically), match later by the fit.
+        if (auto v = refineTwice(images.reference_grey, false, p.x, p.y, profile, options.subpixel)) point.reference.y = *v;
+        point.interpolated = true;
+        continue;
+      }
+      auto u_ref = refineTwice(images.reference_grey, true, p.y, p.x, profile, options.subpixel);
+      if (!u_ref) {
+        point.interpolated = true;
+        continue;
+      }
+      point.reference.x = *u_ref;
+      const auto* candidates_row = (p.y - other_edges.first_row >= 0 &&
+                                    p.y - other_edges.first_row < static_cast<int>(propagated.size()))
+                                       ? &propagated[static_cast<size_t>(p.y - other_edges.first_row)]
+                                       : nullptr;
+      if (!candidates_row || candidates_row->empty()) {
+        point.interpolated = true;
+        continue;
+      }
+      // The other-view pixel attributed to this crossing (offset consistent with its own
+      // propagated offset), nearest the previous measurement along the seam.
+      const PropagatedPixel* best = nullptr;
+      double best_score = std::numeric_limits<double>::infinity();
+      for (const auto& candidate : *candidates_row) {
+        const double offset = candidate.x - *u_ref;
+        double score = std::abs(offset - candidate.offset);
+        if (std::isfinite(previous_offset)) score += 0.25 * std::abs(offset - previous_offset);
+        if (score < best_score) {
+          best_score = score;
+          best = &candidate;
+        }
+      }
+      if (!best || best_score > 4.0) {
+        point.interpolated = true;
+        continue;
+      }
+      const cv::Point2d reference(*u_ref, p.y);
+      double other_row = geometry.otherRow(role, reference, best->x);
+      auto u_other = refineAtRow(images.other_grey, other_row, best->x, profile, options.subpixel);
+      if (u_other) {
+        other_row = geometry.otherRow(role, reference, *u_other);
+        u_other = refineAtRow(images.other_grey, other_row, *u_other, profile, options.subpixel);
+      }
+      if (!u_other || std::abs(*u_other - best->x) > 3.0) {
+        point.interpolated = true;
+        continue;
+      }
+      point.measured_offset = *u_other - *u_ref;
+      point.other = {*u_other, other_row};
+      measured[i] = true;
+      previous_offset = point.measured_offset;
+    }
+
+    // 5. Local fit of the offset along the seam.
+    std::vector<size_t> measured_index;
+    for (size_t i = 0; i < n; ++i) {
+      if (measured[i]) measured_index.push_back(i);
+    }
+    measured_total += measured_index.size();
+    std::vector<MatchedPoint> kept;
+    kept.reserve(n);
+    if (!measured_index.empty()) {
+      std::vector<cv::Point2d> positions;
+      std::vector<double> offsets;
+      const long period = static_cast<long>(n);
+      auto index_distance = [&](size_t a, size_t b) {
+        long d = std::abs(static_cast<long>(a) - static_cast<long>(b));
+        if (polyline.closed) d = std::min(d, period - d);
+        return d;
+      };
+      for (size_t i = 0; i < n; ++i) {
+        // Nearest measured points: up to fit_half_window on each side along the seam.
+        positions.clear();
+        offsets.clear();
+        const auto mid = std::lower_bound(measured_index.begin(), measured_index.end(), i);
+        const long m = static_cast<long>(measured_index.size());
+        const long start = mid - measured_index.begin();
+        long nearest = std::numeric_limits<long>::max();
+        auto take = [&](long k) {
+          const size_t j = measured_index[static_cast<size_t>(((k % m) + m) % m)];
+          positions.push_back(points[j].reference);
+          offsets.push_back(points[j].measured_offset);
+          nearest = std::min(nearest, index_distance(i, j));
+        };
+        const long reach = std::min<long>(options.fit_half_window, m);
+        for (long k = 0; k < reach; ++k) {
+          const long forward = start + k, backward = start - 1 - k;
+          if (polyline.closed || forward < m) take(forward);
+          if ((polyline.closed && 2 * k + 1 < m) || (!polyline.closed && backward >= 0)) take(backward);
+        }
+        // Between two measurements the affine model interpolates (exact on a plane);
+        // beyond the last one it may only extrapolate a short way.
+        const bool has_before = polyline.closed || start > 0;
+        const bool has_after = polyline.closed || start < m;
+        const double allowed = (has_before && has_after) ? options.max_interpolation_gap_px : options.max_extrapolation_px;
+        if (nearest > allowed) {
+          ++result.dropped_points;
+          continue;
+        }
+        const LocalFit fit = fitOffset(positions, offsets, points[i].reference);
+        if (!fit.ok) {
+          ++result.dropped_points;
+          continue;
+        }
+        MatchedPoint point = points[i];
+        point.offset = fit.offset;
+        point.sigma_offset_px = std::max(fit.sigma, 0.01);
+        point.fit_residual_px = measured[i] ? std::abs(point.measured_offset - fit.offset) : fit.rms;
+        const double other_u = point.reference.x + fit.offset;
+        point.other = {other_u, geometry.otherRow(role, point.reference, other_u)};
+        point.confidence = (measured[i] ? 1.0 : 0.6) * std::exp(-point.fit_residual_px / 0.5) *
+                           std::exp(-std::max(0.0, static_cast<double>(nearest) - 1.0) / options.max_extrapolation_px);
+        kept.push_back(point);
+      }
+    } else {
+      result.dropped_points += static_cast<int>(n);
+    }
+    if (!kept.empty()) result.polylines.push_back(std::move(kept));
+  }
+  if (measured_total == 0) {
+    return Status::error(
+        "the seam runs along the scanlines everywhere (or its copy was not found): no unique correspondence");
+  }
+  return result;
+}
+
+}  // namespace seampilot

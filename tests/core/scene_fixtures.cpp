@@ -1,0 +1,83 @@
+#include "scene_fixtures.h"
+
+#include <cmath>
+#include <limits>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/ximgproc.hpp>
+
+namespace seampilot::test {
+
+cv::Mat1b edgesForStyle(const cv::Mat& grey8, SeamStyle style) {
+  cv::Mat1b edges;
+  if (style == SeamStyle::kDarkLine) {
+    cv::Mat1b dark = grey8 < 120;
+    cv::ximgproc::thinning(dark, edges, cv::ximgproc::THINNING_ZHANGSUEN);
+  } else {
+    cv::Mat blurred;
+    cv::GaussianBlur(grey8, blurred, cv::Size(5, 5), 1.2);
+    cv::Canny(blurred, edges, 20, 50, 3, true);
+  }
+  return edges;
+}
+
+std::vector<cv::Point> componentNear(const cv::Mat1b& edges, cv::Point2d pixel, int radius) {
+  cv::Point best(-1, -1);
+  double best_distance = std::numeric_limits<double>::infinity();
+  for (int y = std::max(0, static_cast<int>(pixel.y) - radius); y <= std::min(edges.rows - 1, static_cast<int>(pixel.y) + radius); ++y) {
+    for (int x = std::max(0, static_cast<int>(pixel.x) - radius); x <= std::min(edges.cols - 1, static_cast<int>(pixel.x) + radius); ++x) {
+      if (!edges(y, x)) continue;
+      const double d = std::hypot(x - pixel.x, y - pixel.y);
+      if (d < best_distance) {
+        best_distance = d;
+        best = {x, y};
+      }
+    }
+  }
+  std::vector<cv::Point> component;
+  if (best.x < 0) return component;
+  cv::Mat1b seen = cv::Mat1b::zeros(edges.size());
+  std::vector<cv::Point> stack{best};
+  seen(best) = 1;
+  while (!stack.empty()) {
+    const cv::Point p = stack.back();
+    stack.pop_back();
+    component.push_back(p);
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const cv::Point q(p.x + dx, p.y + dy);
+        if (q.x < 0 || q.y < 0 || q.x >= edges.cols || q.y >= edges.rows || seen(q) || !edges(q)) continue;
+        seen(q) = 1;
+        stack.push_back(q);
+      }
+  }
+  return component;
+}
+
+double distanceToPolyline(const Eigen::Vector3d& point, const std::vector<Eigen::Vector3d>& polyline, bool closed) {
+  double best = std::numeric_limits<double>::infinity();
+  const size_t n = polyline.size();
+  const size_t segments = closed ? n : n - 1;
+  for (size_t i = 0; i < segments; ++i) {
+    const Eigen::Vector3d& a = polyline[i];
+    const Eigen::Vector3d& b = polyline[(i + 1) % n];
+    const Eigen::Vector3d ab = b - a;
+    const double t = std::clamp((point - a).dot(ab) / std::max(ab.squaredNorm(), 1e-18), 0.0, 1.0);
+    best = std::min(best, (a + t * ab - point).norm());
+  }
+  return best;
+}
+
+ErrorStats errorAgainst(const std::vector<Eigen::Vector3d>& points, const SeamGroundTruth& truth) {
+  ErrorStats stats;
+  double sum = 0;
+  for (const auto& p : points) {
+    const double d = distanceToPolyline(p, truth.points, truth.closed);
+    sum += d * d;
+    stats.max = std::max(stats.max, d);
+  }
+  stats.count = points.size();
+  stats.rms = points.empty() ? 0 : std::sqrt(sum / static_cast<double>(points.size()));
+  return stats;
+}
+
+}  // namespace seampilot::test

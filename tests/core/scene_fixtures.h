@@ -1,0 +1,30 @@
+// Test fixtures over the scene synthesizer: edge images, picking a seam's copy by its
+// ground truth, and the 3D error of points against the ground-truth centreline.
+#pragma once
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "seampilot/core/scene_synth.h"
+
+namespace seampilot::test {
+
+// Binary 1-px edges of dark lines (threshold below the plate, thinned) or of step edges
+// (Canny), on an 8-bit image.
+cv::Mat1b edgesForStyle(const cv::Mat& grey8, SeamStyle style);
+
+// The connected edge component nearest to `pixel` (8-connected, within `radius`).
+std::vector<cv::Point> componentNear(const cv::Mat1b& edges, cv::Point2d pixel, int radius = 6);
+
+// Distance (mm) from `point` to the polyline (closed joins the ends).
+double distanceToPolyline(const Eigen::Vector3d& point, const std::vector<Eigen::Vector3d>& polyline, bool closed);
+
+struct ErrorStats {
+  double rms = 0;
+  double max = 0;
+  size_t count = 0;
+};
+ErrorStats errorAgainst(const std::vector<Eigen::Vector3d>& points, const SeamGroundTruth& truth);
+
+}  // namespace seampilot::test
