@@ -70,9 +70,12 @@ Status MissedCyclePolicy::check() const {
 
 std::string toString(MissedCycleKind kind) {
   switch (kind) {
-    case MissedCycleKind::kZeroIncrement: return "zero";
-    case MissedCycleKind::kHoldLast: return "hold";
-    case MissedCycleKind::kFaultAfterN: return "fault";
+    case MissedCycleKind::kZeroIncrement:
+      return "zero";
+    case MissedCycleKind::kHoldLast:
+      return "hold";
+    case MissedCycleKind::kFaultAfterN:
+      return "fault";
   }
   return "?";
 }

@@ -1,10 +1,11 @@
 // ProjectAlterCodec: the PROJECT-DEFINED ALTER payload of docs/alter-protocol.md.
+#include "seampilot/robot/alter_protocol.h"
+
 #include <Eigen/Geometry>
 #include <cmath>
 #include <limits>
 
 #include "seampilot/core/euler.h"
-#include "seampilot/robot/alter_protocol.h"
 
 namespace seampilot::robot {
 
@@ -12,23 +13,34 @@ using detail::concat;
 
 std::string toString(ControllerState state) {
   switch (state) {
-    case ControllerState::kIdle: return "idle";
-    case ControllerState::kAltering: return "altering";
-    case ControllerState::kFault: return "fault";
+    case ControllerState::kIdle:
+      return "idle";
+    case ControllerState::kAltering:
+      return "altering";
+    case ControllerState::kFault:
+      return "fault";
   }
   return "?";
 }
 
 std::string toString(FaultCode code) {
   switch (code) {
-    case FaultCode::kNone: return "no fault";
-    case FaultCode::kMissedCycles: return "missed cycles (policy fault)";
-    case FaultCode::kHostWatchdog: return "host watchdog (no corrections)";
-    case FaultCode::kUnreachable: return "corrected pose unreachable";
-    case FaultCode::kJointLimit: return "joint limit";
-    case FaultCode::kStepLimit: return "controller step limit";
-    case FaultCode::kProtocol: return "protocol error";
-    case FaultCode::kEmergencyStop: return "emergency stop";
+    case FaultCode::kNone:
+      return "no fault";
+    case FaultCode::kMissedCycles:
+      return "missed cycles (policy fault)";
+    case FaultCode::kHostWatchdog:
+      return "host watchdog (no corrections)";
+    case FaultCode::kUnreachable:
+      return "corrected pose unreachable";
+    case FaultCode::kJointLimit:
+      return "joint limit";
+    case FaultCode::kStepLimit:
+      return "controller step limit";
+    case FaultCode::kProtocol:
+      return "protocol error";
+    case FaultCode::kEmergencyStop:
+      return "emergency stop";
   }
   return "fault code " + std::to_string(static_cast<int>(code));
 }
@@ -54,8 +66,12 @@ constexpr double kPoseMm = 1e-4;
 constexpr double kPoseDeg = 1e-5;
 
 constexpr double kPi = 3.14159265358979323846;
-double degToRadLocal(double deg) { return deg * kPi / 180.0; }
-double radToDegLocal(double rad) { return rad * 180.0 / kPi; }
+double degToRadLocal(double deg) {
+  return deg * kPi / 180.0;
+}
+double radToDegLocal(double rad) {
+  return rad * 180.0 / kPi;
+}
 
 class Writer {
  public:
@@ -66,8 +82,8 @@ class Writer {
   }
   void fixed(double value, double step, const char* field) {
     const double scaled = std::round(value / step);
-    SP_CHECK(std::isfinite(scaled) && std::abs(scaled) <= std::numeric_limits<std::int32_t>::max(),
-             "ALTER field ", field, " = ", value, " does not fit the wire format");
+    SP_CHECK(std::isfinite(scaled) && std::abs(scaled) <= std::numeric_limits<std::int32_t>::max(), "ALTER field ",
+             field, " = ", value, " does not fit the wire format");
     u32(static_cast<std::uint32_t>(static_cast<std::int32_t>(scaled)));
   }
   Bytes take() { return std::move(bytes_); }
@@ -117,27 +133,41 @@ Isometry3 readPose(Reader& reader) {
 
 std::string typeName(std::uint8_t type) {
   switch (type) {
-    case kPoseRequest: return "POSE_REQUEST";
-    case kAlterStart: return "ALTER_START";
-    case kCorrection: return "CORRECTION";
-    case kAlterStop: return "ALTER_STOP";
-    case kStatus: return "STATUS";
-    case kCycle: return "CYCLE";
-    default: return concat("type 0x", std::hex, static_cast<int>(type));
+    case kPoseRequest:
+      return "POSE_REQUEST";
+    case kAlterStart:
+      return "ALTER_START";
+    case kCorrection:
+      return "CORRECTION";
+    case kAlterStop:
+      return "ALTER_STOP";
+    case kStatus:
+      return "STATUS";
+    case kCycle:
+      return "CYCLE";
+    default:
+      return concat("type 0x", std::hex, static_cast<int>(type));
   }
 }
 
 // LUN, version, type and exact length; returns the type.
 Result<std::uint8_t> checkPrefix(std::span<const std::uint8_t> bytes, bool from_host) {
   if (bytes.size() < kPrefix) return Status::error(concat("ALTER message of ", bytes.size(), " bytes is too short"));
-  if (bytes[0] != kLun) return Status::error(concat("ALTER message for LUN ", static_cast<int>(bytes[0]), ", expected ", static_cast<int>(kLun)));
+  if (bytes[0] != kLun)
+    return Status::error(
+        concat("ALTER message for LUN ", static_cast<int>(bytes[0]), ", expected ", static_cast<int>(kLun)));
   if (bytes[2] != kVersion) {
-    return Status::error(concat("ALTER message version ", static_cast<int>(bytes[2]), ", this codec reads version ", static_cast<int>(kVersion)));
+    return Status::error(concat("ALTER message version ", static_cast<int>(bytes[2]), ", this codec reads version ",
+                                static_cast<int>(kVersion)));
   }
   const std::uint8_t type = bytes[1];
   std::size_t expected = 0;
   if (from_host) {
-    expected = type == kPoseRequest ? 3 : type == kAlterStart ? 11 : type == kCorrection ? 31 : type == kAlterStop ? 4 : 0;
+    expected = type == kPoseRequest  ? 3
+               : type == kAlterStart ? 11
+               : type == kCorrection ? 31
+               : type == kAlterStop  ? 4
+                                     : 0;
   } else {
     expected = type == kStatus ? 61 : type == kCycle ? 32 : 0;
   }
@@ -220,7 +250,8 @@ class ProjectAlterCodec final : public AlterCodec {
     if (!type) return type.status();
     Reader reader(bytes);
     switch (*type) {
-      case kPoseRequest: return DecodedHostMessage(PoseRequest{});
+      case kPoseRequest:
+        return DecodedHostMessage(PoseRequest{});
       case kAlterStart: {
         AlterStart start;
         const std::uint8_t frame = reader.u8();
@@ -228,7 +259,8 @@ class ProjectAlterCodec final : public AlterCodec {
         const std::uint32_t period_us = reader.u32();
         const std::uint8_t kind = reader.u8();
         const std::uint8_t fault_after = reader.u8();
-        if (frame > 1) return Status::error(concat("ALTER_START: frame ", static_cast<int>(frame), " is not 0 (world) or 1 (tool)"));
+        if (frame > 1)
+          return Status::error(concat("ALTER_START: frame ", static_cast<int>(frame), " is not 0 (world) or 1 (tool)"));
         if (cumulative > 1) return Status::error(concat("ALTER_START: cumulative flag ", static_cast<int>(cumulative)));
         if (period_us < 1000 || period_us > 1000000) {
           return Status::error(concat("ALTER_START: cycle period ", period_us, " us is outside 1 ms .. 1 s"));
@@ -288,6 +320,8 @@ class ProjectAlterCodec final : public AlterCodec {
 
 }  // namespace
 
-std::unique_ptr<AlterCodec> makeProjectAlterCodec() { return std::make_unique<ProjectAlterCodec>(); }
+std::unique_ptr<AlterCodec> makeProjectAlterCodec() {
+  return std::make_unique<ProjectAlterCodec>();
+}
 
 }  // namespace seampilot::robot

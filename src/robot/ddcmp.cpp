@@ -11,32 +11,48 @@ void appendCrc(Bytes& out, std::size_t from) {
   out.push_back(static_cast<std::uint8_t>(crc >> 8));
 }
 
-bool isStartByte(std::uint8_t byte) { return byte == kSoh || byte == kEnq || byte == kDle; }
+bool isStartByte(std::uint8_t byte) {
+  return byte == kSoh || byte == kEnq || byte == kDle;
+}
 
-bool isKnownControl(std::uint8_t type) { return type == 1 || type == 2 || type == 3 || type == 6 || type == 7; }
+bool isKnownControl(std::uint8_t type) {
+  return type == 1 || type == 2 || type == 3 || type == 6 || type == 7;
+}
 
 }  // namespace
 
 std::string toString(ControlType type) {
   switch (type) {
-    case ControlType::kAck: return "ACK";
-    case ControlType::kNak: return "NAK";
-    case ControlType::kRep: return "REP";
-    case ControlType::kStrt: return "STRT";
-    case ControlType::kStack: return "STACK";
+    case ControlType::kAck:
+      return "ACK";
+    case ControlType::kNak:
+      return "NAK";
+    case ControlType::kRep:
+      return "REP";
+    case ControlType::kStrt:
+      return "STRT";
+    case ControlType::kStack:
+      return "STACK";
   }
   return "control type " + std::to_string(static_cast<int>(type));
 }
 
 std::string toString(NakReason reason) {
   switch (reason) {
-    case NakReason::kHeaderCrc: return "header CRC error";
-    case NakReason::kDataCrc: return "data CRC error";
-    case NakReason::kRepResponse: return "REP response";
-    case NakReason::kNoBuffer: return "no buffer";
-    case NakReason::kReceiverOverrun: return "receiver overrun";
-    case NakReason::kMessageTooLong: return "message too long";
-    case NakReason::kHeaderFormat: return "header format error";
+    case NakReason::kHeaderCrc:
+      return "header CRC error";
+    case NakReason::kDataCrc:
+      return "data CRC error";
+    case NakReason::kRepResponse:
+      return "REP response";
+    case NakReason::kNoBuffer:
+      return "no buffer";
+    case NakReason::kReceiverOverrun:
+      return "receiver overrun";
+    case NakReason::kMessageTooLong:
+      return "message too long";
+    case NakReason::kHeaderFormat:
+      return "header format error";
   }
   return "NAK reason " + std::to_string(static_cast<int>(reason));
 }
@@ -47,11 +63,15 @@ ControlMessage makeStrt(std::uint8_t address) {
 ControlMessage makeStack(std::uint8_t address) {
   return {ControlType::kStack, 0, static_cast<std::uint8_t>(kQsync | kSelect), 0, 0, address};
 }
-ControlMessage makeAck(std::uint8_t resp, std::uint8_t address) { return {ControlType::kAck, 0, 0, resp, 0, address}; }
+ControlMessage makeAck(std::uint8_t resp, std::uint8_t address) {
+  return {ControlType::kAck, 0, 0, resp, 0, address};
+}
 ControlMessage makeNak(NakReason reason, std::uint8_t resp, std::uint8_t address) {
   return {ControlType::kNak, static_cast<std::uint8_t>(reason), 0, resp, 0, address};
 }
-ControlMessage makeRep(std::uint8_t num, std::uint8_t address) { return {ControlType::kRep, 0, 0, 0, num, address}; }
+ControlMessage makeRep(std::uint8_t num, std::uint8_t address) {
+  return {ControlType::kRep, 0, 0, 0, num, address};
+}
 
 void encode(const ControlMessage& message, Bytes& out, bool fill) {
   const std::size_t start = out.size();
@@ -148,8 +168,12 @@ std::optional<DecodeEvent> Decoder::next() {
         return event;
       }
       event.kind = DecodeEvent::Kind::kControl;
-      event.control = {static_cast<ControlType>(header[1]), static_cast<std::uint8_t>(header[2] & 0x3F),
-                       static_cast<std::uint8_t>(header[2] & 0xC0), header[3], header[4], header[5]};
+      event.control = {static_cast<ControlType>(header[1]),
+                       static_cast<std::uint8_t>(header[2] & 0x3F),
+                       static_cast<std::uint8_t>(header[2] & 0xC0),
+                       header[3],
+                       header[4],
+                       header[5]};
       return event;
     }
     DecodeEvent event;

@@ -16,10 +16,14 @@ Status LinkOptions::check() const {
 
 std::string toString(LinkState state) {
   switch (state) {
-    case LinkState::kHalted: return "halted";
-    case LinkState::kStarting: return "starting (STRT sent)";
-    case LinkState::kAckStarting: return "starting (STACK sent)";
-    case LinkState::kRunning: return "running";
+    case LinkState::kHalted:
+      return "halted";
+    case LinkState::kStarting:
+      return "starting (STRT sent)";
+    case LinkState::kAckStarting:
+      return "starting (STACK sent)";
+    case LinkState::kRunning:
+      return "running";
   }
   return "?";
 }

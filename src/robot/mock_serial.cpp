@@ -219,7 +219,8 @@ Result<std::size_t> FaultInjectingTransport::read(std::span<std::uint8_t> buffer
   if (const std::size_t n = deliver(); n > 0) return n;
   // Wait no longer than until the next delayed byte is due.
   Duration wait = timeout;
-  if (pending_head_ < pending_.size()) wait = std::min(wait, std::max(Duration::zero(), pending_[pending_head_].due - clock_.now()));
+  if (pending_head_ < pending_.size())
+    wait = std::min(wait, std::max(Duration::zero(), pending_[pending_head_].due - clock_.now()));
   std::uint8_t raw[512];
   auto got = inner_.read(raw, wait);
   if (!got) return got;
@@ -253,6 +254,8 @@ Status FaultInjectingTransport::write(std::span<const std::uint8_t> bytes, Durat
   return inner_.write(out, timeout);
 }
 
-std::string FaultInjectingTransport::name() const { return inner_.name() + " (with faults)"; }
+std::string FaultInjectingTransport::name() const {
+  return inner_.name() + " (with faults)";
+}
 
 }  // namespace seampilot::robot

@@ -21,7 +21,9 @@ double wrapAngle(double angle) {
   return angle <= -kPi ? angle + 2.0 * kPi : angle;
 }
 
-double deg(double rad) { return rad * 180.0 / kPi; }
+double deg(double rad) {
+  return rad * 180.0 / kPi;
+}
 
 }  // namespace
 
@@ -41,9 +43,13 @@ Isometry3 forwardKinematicsDh(std::span<const DhRow> rows, std::span<const doubl
   return transform;
 }
 
-PumaGeometry PumaGeometry::puma760() { return {}; }
+PumaGeometry PumaGeometry::puma760() {
+  return {};
+}
 
-PumaGeometry PumaGeometry::puma560() { return {431.8, 20.32, 149.09, 433.07, 0.0}; }
+PumaGeometry PumaGeometry::puma560() {
+  return {431.8, 20.32, 149.09, 433.07, 0.0};
+}
 
 std::array<DhRow, 6> PumaGeometry::dhTable() const {
   return {{{0.0, 0.0, 0.0, 0.0},
@@ -82,8 +88,8 @@ JointLimits JointLimits::unlimited() {
 Status JointLimits::check() const {
   for (int i = 0; i < 6; ++i) {
     if (std::isnan(lower[i]) || std::isnan(upper[i]) || !(lower[i] < upper[i])) {
-      return Status::error(concat("joint ", i + 1, " limits [", deg(lower[i]), ", ", deg(upper[i]),
-                                  "] deg: lower must be below upper"));
+      return Status::error(
+          concat("joint ", i + 1, " limits [", deg(lower[i]), ", ", deg(upper[i]), "] deg: lower must be below upper"));
     }
   }
   return Status::ok();
@@ -190,8 +196,9 @@ Status PumaKinematics::reachable(const Eigen::Vector3d& p) const {
   if (k * k > forearm2) {
     const double in_plane = std::sqrt(std::max(0.0, p.squaredNorm() - g.d3 * g.d3));
     const double forearm = std::sqrt(forearm2);
-    return Status::error(concat("out of reach: the wrist centre is ", in_plane, " mm from the shoulder (in the arm plane), ",
-                                "the arm spans ", std::abs(g.a2 - forearm), " .. ", g.a2 + forearm, " mm"));
+    return Status::error(concat("out of reach: the wrist centre is ", in_plane,
+                                " mm from the shoulder (in the arm plane), ", "the arm spans ",
+                                std::abs(g.a2 - forearm), " .. ", g.a2 + forearm, " mm"));
   }
   return Status::ok();
 }
@@ -221,7 +228,8 @@ std::vector<Joints> PumaKinematics::inverseAll(const Isometry3& world_from_flang
       const double theta2 = theta23 - theta3;
       Joints q;
       q << theta1, theta2, theta3, 0, 0, 0;
-      const Isometry3 base_from_link3 = forwardKinematicsDh(std::span(table_.data(), 3), std::span<const double>(q.data(), 3));
+      const Isometry3 base_from_link3 =
+          forwardKinematicsDh(std::span(table_.data(), 3), std::span<const double>(q.data(), 3));
       // link3_from_link6 rotation = Rx(-90) Rz(t4) Rx(90) Rz(t5) Rx(-90) Rz(t6):
       //   [c4c5c6-s4s6, -c4c5s6-s4c6, -c4s5; s5c6, -s5s6, c5; -s4c5c6-c4s6, s4c5s6-c4c6, s4s5]
       const Eigen::Matrix3d m = base_from_link3.linear().transpose() * r;
@@ -310,7 +318,8 @@ Result<PumaConfig> loadPumaConfig(const std::filesystem::path& path) {
         return Status::error(where + "expected 'limit <joint 1..6> <lower deg> <upper deg>'");
       }
       if (joint < 1 || joint > 6) return Status::error(where + concat("joint ", joint, " is not 1..6"));
-      if (!(lower < upper)) return Status::error(where + concat("joint ", joint, " lower limit ", lower, " is not below ", upper));
+      if (!(lower < upper))
+        return Status::error(where + concat("joint ", joint, " lower limit ", lower, " is not below ", upper));
       config.limits.lower[joint - 1] = lower * kPi / 180.0;
       config.limits.upper[joint - 1] = upper * kPi / 180.0;
       continue;
@@ -358,8 +367,8 @@ std::vector<PathIssue> checkPath(const PumaKinematics& kinematics, std::span<con
     const auto& t = options.thresholds;
     if (m.wrist < t.wrist) {
       issues.push_back({i, PathIssue::Kind::kNearSingular,
-                        concat("point ", i, ": near the wrist singularity (theta5 ", deg(m.wrist), " deg from 0/180, limit ",
-                               deg(t.wrist), " deg)")});
+                        concat("point ", i, ": near the wrist singularity (theta5 ", deg(m.wrist),
+                               " deg from 0/180, limit ", deg(t.wrist), " deg)")});
     } else if (m.elbow < t.elbow) {
       issues.push_back({i, PathIssue::Kind::kNearSingular,
                         concat("point ", i, ": near the elbow singularity (arm ", deg(m.elbow),

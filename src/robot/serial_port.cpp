@@ -19,7 +19,9 @@ namespace {
 
 using detail::concat;
 
-std::string errnoText() { return std::strerror(errno); }
+std::string errnoText() {
+  return std::strerror(errno);
+}
 
 // ---- POSIX file descriptor (pty master, pty slave, tty opened through termios) ----
 
@@ -92,16 +94,26 @@ class FdTransport final : public Transport {
 
 Result<speed_t> termiosSpeed(int baud) {
   switch (baud) {
-    case 1200: return B1200;
-    case 2400: return B2400;
-    case 4800: return B4800;
-    case 9600: return B9600;
-    case 19200: return B19200;
-    case 38400: return B38400;
-    case 57600: return B57600;
-    case 115200: return B115200;
-    case 230400: return B230400;
-    default: return Status::error(concat("baud ", baud, " is not a standard termios rate"));
+    case 1200:
+      return B1200;
+    case 2400:
+      return B2400;
+    case 4800:
+      return B4800;
+    case 9600:
+      return B9600;
+    case 19200:
+      return B19200;
+    case 38400:
+      return B38400;
+    case 57600:
+      return B57600;
+    case 115200:
+      return B115200;
+    case 230400:
+      return B230400;
+    default:
+      return Status::error(concat("baud ", baud, " is not a standard termios rate"));
   }
 }
 
@@ -115,7 +127,10 @@ Status applyTermios(int fd, const std::string& name, const SerialSettings& setti
   ::cfsetospeed(&options, *speed);
   options.c_cflag &= ~static_cast<tcflag_t>(CSIZE | PARENB | PARODD | CSTOPB | CRTSCTS);
   options.c_cflag |= CLOCAL | CREAD;
-  options.c_cflag |= settings.data_bits == 5 ? CS5 : settings.data_bits == 6 ? CS6 : settings.data_bits == 7 ? CS7 : CS8;
+  options.c_cflag |= settings.data_bits == 5   ? CS5
+                     : settings.data_bits == 6 ? CS6
+                     : settings.data_bits == 7 ? CS7
+                                               : CS8;
   if (settings.parity == Parity::kOdd) options.c_cflag |= PARENB | PARODD;
   if (settings.parity == Parity::kEven) options.c_cflag |= PARENB;
   if (settings.parity == Parity::kMark || settings.parity == Parity::kSpace) {
@@ -167,8 +182,8 @@ class LibSerialPortTransport final : public Transport {
   }
 
   Status write(std::span<const std::uint8_t> bytes, Duration timeout) override {
-    const int n = sp_blocking_write(port_, bytes.data(), bytes.size(),
-                                    static_cast<unsigned>(millisecondsAtLeastOne(timeout)));
+    const int n =
+        sp_blocking_write(port_, bytes.data(), bytes.size(), static_cast<unsigned>(millisecondsAtLeastOne(timeout)));
     if (n < 0) return Status::error(spError("write", name_));
     if (static_cast<std::size_t>(n) < bytes.size()) {
       return Status::error(concat(name_, ": write timed out after ", n, " of ", bytes.size(), " bytes"));
@@ -211,21 +226,30 @@ Result<FlowControl> parseFlowControl(const std::string& text) {
 
 std::string toString(Parity parity) {
   switch (parity) {
-    case Parity::kNone: return "none";
-    case Parity::kOdd: return "odd";
-    case Parity::kEven: return "even";
-    case Parity::kMark: return "mark";
-    case Parity::kSpace: return "space";
+    case Parity::kNone:
+      return "none";
+    case Parity::kOdd:
+      return "odd";
+    case Parity::kEven:
+      return "even";
+    case Parity::kMark:
+      return "mark";
+    case Parity::kSpace:
+      return "space";
   }
   return "?";
 }
 
 std::string toString(FlowControl flow_control) {
   switch (flow_control) {
-    case FlowControl::kNone: return "none";
-    case FlowControl::kXonXoff: return "xonxoff";
-    case FlowControl::kRtsCts: return "rtscts";
-    case FlowControl::kDtrDsr: return "dtrdsr";
+    case FlowControl::kNone:
+      return "none";
+    case FlowControl::kXonXoff:
+      return "xonxoff";
+    case FlowControl::kRtsCts:
+      return "rtscts";
+    case FlowControl::kDtrDsr:
+      return "dtrdsr";
   }
   return "?";
 }
@@ -252,7 +276,7 @@ Result<std::unique_ptr<Transport>> openLibSerialPort(const std::string& port, co
     return Status::error(message);
   }
   auto transport = std::make_unique<LibSerialPortTransport>(handle, port);  // closes on every exit below
-  const sp_parity parity = settings.parity == Parity::kNone  ? SP_PARITY_NONE
+  const sp_parity parity = settings.parity == Parity::kNone   ? SP_PARITY_NONE
                            : settings.parity == Parity::kOdd  ? SP_PARITY_ODD
                            : settings.parity == Parity::kEven ? SP_PARITY_EVEN
                            : settings.parity == Parity::kMark ? SP_PARITY_MARK
@@ -261,7 +285,8 @@ Result<std::unique_ptr<Transport>> openLibSerialPort(const std::string& port, co
                               : settings.flow_control == FlowControl::kXonXoff ? SP_FLOWCONTROL_XONXOFF
                               : settings.flow_control == FlowControl::kRtsCts  ? SP_FLOWCONTROL_RTSCTS
                                                                                : SP_FLOWCONTROL_DTRDSR;
-  if (sp_set_baudrate(handle, settings.baud) != SP_OK) return Status::error(spError(concat("setting baud ", settings.baud).c_str(), port));
+  if (sp_set_baudrate(handle, settings.baud) != SP_OK)
+    return Status::error(spError(concat("setting baud ", settings.baud).c_str(), port));
   if (sp_set_bits(handle, settings.data_bits) != SP_OK) return Status::error(spError("setting data bits", port));
   if (sp_set_parity(handle, parity) != SP_OK) return Status::error(spError("setting parity", port));
   if (sp_set_stopbits(handle, settings.stop_bits) != SP_OK) return Status::error(spError("setting stop bits", port));
@@ -295,7 +320,8 @@ Result<std::unique_ptr<PtyPair>> PtyPair::create() {
   if (master < 0) return Status::error("posix_openpt failed: " + errnoText());
   std::unique_ptr<PtyPair> pair(new PtyPair());
   pair->master_ = std::make_unique<FdTransport>(master, "pty master", true);
-  if (::grantpt(master) != 0 || ::unlockpt(master) != 0) return Status::error("grantpt/unlockpt failed: " + errnoText());
+  if (::grantpt(master) != 0 || ::unlockpt(master) != 0)
+    return Status::error("grantpt/unlockpt failed: " + errnoText());
   char name[128];
   if (::ptsname_r(master, name, sizeof(name)) != 0) return Status::error("ptsname failed: " + errnoText());
   pair->slave_path_ = name;

@@ -8,7 +8,9 @@
 namespace seampilot::robot {
 namespace {
 
-std::uint16_t crcOf(std::vector<std::uint8_t> bytes) { return crc16Arc(bytes); }
+std::uint16_t crcOf(std::vector<std::uint8_t> bytes) {
+  return crc16Arc(bytes);
+}
 
 TEST(Crc16, CheckValueOf123456789) {
   constexpr std::string_view kText = "123456789";

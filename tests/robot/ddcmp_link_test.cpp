@@ -42,7 +42,9 @@ struct Wire {
   }
 };
 
-Bytes payloadOf(int i) { return {static_cast<std::uint8_t>(i), static_cast<std::uint8_t>(i >> 8), 0x81, 0x05}; }
+Bytes payloadOf(int i) {
+  return {static_cast<std::uint8_t>(i), static_cast<std::uint8_t>(i >> 8), 0x81, 0x05};
+}
 
 TEST(DdcmpLink, StartUpSendsTheStrtVectorAndBothEndsRun) {
   Link link;

@@ -1,10 +1,11 @@
+#include "seampilot/robot/transport.h"
+
 #include <gtest/gtest.h>
 
 #include <bit>
 #include <thread>
 
 #include "seampilot/robot/mock_serial.h"
-#include "seampilot/robot/transport.h"
 #include "test_support.h"
 
 namespace seampilot::robot {

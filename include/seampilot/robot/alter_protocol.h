@@ -62,12 +62,12 @@ using DecodedHostMessage = std::variant<PoseRequest, AlterStart, ReceivedCorrect
 enum class ControllerState : std::uint8_t { kIdle = 0, kAltering = 1, kFault = 2 };
 enum class FaultCode : std::uint8_t {
   kNone = 0,
-  kMissedCycles = 1,    // the missed-cycle policy faulted
-  kHostWatchdog = 2,    // no correction for the controller's watchdog time
-  kUnreachable = 3,     // the corrected pose has no inverse kinematics solution
+  kMissedCycles = 1,  // the missed-cycle policy faulted
+  kHostWatchdog = 2,  // no correction for the controller's watchdog time
+  kUnreachable = 3,   // the corrected pose has no inverse kinematics solution
   kJointLimit = 4,
-  kStepLimit = 5,       // the controller's own per-cycle limit
-  kProtocol = 6,        // a message the controller could not use
+  kStepLimit = 5,  // the controller's own per-cycle limit
+  kProtocol = 6,   // a message the controller could not use
   kEmergencyStop = 7,
 };
 std::string toString(ControllerState state);

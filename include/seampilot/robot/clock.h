@@ -36,7 +36,9 @@ class ManualClock final : public Clock {
   std::atomic<Duration::rep> ticks_{Duration(std::chrono::hours(1)).count()};
 };
 
-inline double toSeconds(Duration duration) { return std::chrono::duration<double>(duration).count(); }
+inline double toSeconds(Duration duration) {
+  return std::chrono::duration<double>(duration).count();
+}
 inline Duration fromSeconds(double seconds) {
   return std::chrono::duration_cast<Duration>(std::chrono::duration<double>(seconds));
 }

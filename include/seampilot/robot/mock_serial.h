@@ -15,11 +15,11 @@
 namespace seampilot::robot {
 
 struct FaultConfig {
-  double drop_rate = 0.0;       // probability that a byte is lost
-  double bit_error_rate = 0.0;  // probability that each bit is flipped
-  double duplicate_rate = 0.0;  // probability that a byte arrives twice
-  Duration delay{0};            // latency of every byte
-  Duration jitter{0};           // extra latency, uniform in [0, jitter]; order is kept
+  double drop_rate = 0.0;                               // probability that a byte is lost
+  double bit_error_rate = 0.0;                          // probability that each bit is flipped
+  double duplicate_rate = 0.0;                          // probability that a byte arrives twice
+  Duration delay{0};                                    // latency of every byte
+  Duration jitter{0};                                   // extra latency, uniform in [0, jitter]; order is kept
   std::optional<std::uint64_t> disconnect_after_bytes;  // the line dies after this many bytes written
 
   [[nodiscard]] Status check() const;
