@@ -506,115 +506,153 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     return candidate;
   };
 
-  Candidate best;
+  // The seam's copy covers its rows with about as many pixels as the seam has; a leak
+  // into clutter (texture, plate borders) reaches many more.
+  auto coverage_score = [&](const Candidate& c) {
+    if (c.reached.empty()) return 0.0;
+    const double a = static_cast<double>(c.reached.size()), b = static_cast<double>(seam_pixels.size());
+    return c.covered_rows * std::min(a, b) / std::max(a, b);
+  };
+  std::vector<Candidate> candidates;
+  double best_coverage = 0;
   for (int peak : distinct_peaks) {
-    Candidate candidate = propagate(base + peak);
-    // The seam's copy covers its rows with about as many pixels as the seam has; a leak
-    // into clutter (texture, plate borders) reaches many more.
-    auto score_of = [&](const Candidate& c) {
-      if (c.reached.empty()) return 0.0;
-      const double a = static_cast<double>(c.reached.size()), b = static_cast<double>(seam_pixels.size());
-      return c.covered_rows * std::min(a, b) / std::max(a, b);
-    };
-    const double score = score_of(candidate), best_score = score_of(best);
-    if (score > best_score) best = std::move(candidate);
+    candidates.push_back(propagate(base + peak));
+    best_coverage = std::max(best_coverage, coverage_score(candidates.back()));
   }
-  if (best.reached.empty()) return Status::error("no seed found at the histogram's peaks: no correspondence found");
-  const double peak_offset = best.offset;
-  result.seed_offset = peak_offset;
-  result.seed_count = best.seed_count;
-  ViewRole role = roles.front();
-  for (size_t r = 0; r < roles.size(); ++r) {
-    if (peak_offset >= ranges[r].first && peak_offset <= ranges[r].second) {
-      role = roles[r];
-      break;
-    }
-  }
-  result.reference_role = role;
-  std::vector<std::vector<PropagatedPixel>> propagated(other_edges.columns.size());
-  for (const auto& [pixel, offset] : best.reached) {
-    result.other_pixels.push_back(pixel);
-    const int index = pixel.y - other_edges.first_row;
-    if (index >= 0 && index < static_cast<int>(propagated.size())) propagated[static_cast<size_t>(index)].push_back({pixel.x, offset});
-  }
+  if (best_coverage <= 0) return Status::error("no seed found at the histogram's peaks: no correspondence found");
 
-  // 4. Sub-pixel measurement along each ordered polyline.
   const SeamProfile profile = options.profile == SeamProfile::kAuto
                                   ? classifySeamProfile(images.reference_grey, seam_pixels, options.subpixel)
                                   : options.profile;
   const double min_sine = std::sin(options.min_scanline_angle_deg * M_PI / 180.0);
-  size_t measured_total = 0;
-  for (const auto& polyline : ordered) {
-    const size_t n = polyline.pixels.size();
-    std::vector<MatchedPoint> points(n);
-    std::vector<bool> measured(n, false);
-    double previous_offset = std::numeric_limits<double>::quiet_NaN();
-    for (size_t i = 0; i < n; ++i) {
-      const cv::Point p = polyline.pixels[i];
-      MatchedPoint& point = points[i];
-      point.reference = cv::Point2d(p);
-      point.measured_offset = std::numeric_limits<double>::quiet_NaN();
-      const cv::Point2d tangent = tangentAt(polyline.pixels, i, polyline.closed);
-      if (std::abs(tangent.y) < min_sine) {
-        // Along the scanline: refine across it (vertically), match later by the fit.
-        if (auto v = refineTwice(images.reference_grey, false, p.x, p.y, profile, options.subpixel)) point.reference.y = *v;
-        point.interpolated = true;
-        continue;
-      }
-      auto u_ref = refineTwice(images.reference_grey, true, p.y, p.x, profile, options.subpixel);
-      if (!u_ref) {
-        point.interpolated = true;
-        continue;
-      }
-      point.reference.x = *u_ref;
-      const auto* candidates_row = (p.y - other_edges.first_row >= 0 &&
-                                    p.y - other_edges.first_row < static_cast<int>(propagated.size()))
-                                       ? &propagated[static_cast<size_t>(p.y - other_edges.first_row)]
-                                       : nullptr;
-      if (!candidates_row || candidates_row->empty()) {
-        point.interpolated = true;
-        continue;
-      }
-      // The other-view pixel attributed to this crossing (offset consistent with its own
-      // propagated offset), nearest the previous measurement along the seam.
-      const PropagatedPixel* best = nullptr;
-      double best_score = std::numeric_limits<double>::infinity();
-      for (const auto& candidate : *candidates_row) {
-        const double offset = candidate.x - *u_ref;
-        double score = std::abs(offset - candidate.offset);
-        if (std::isfinite(previous_offset)) score += 0.25 * std::abs(offset - previous_offset);
-        if (score < best_score) {
-          best_score = score;
-          best = &candidate;
-        }
-      }
-      if (!best || best_score > 4.0) {
-        point.interpolated = true;
-        continue;
-      }
-      const cv::Point2d reference(*u_ref, p.y);
-      double other_row = geometry.otherRow(role, reference, best->x);
-      auto u_other = refineAtRow(images.other_grey, other_row, best->x, profile, options.subpixel);
-      if (u_other) {
-        other_row = geometry.otherRow(role, reference, *u_other);
-        u_other = refineAtRow(images.other_grey, other_row, *u_other, profile, options.subpixel);
-      }
-      if (!u_other || std::abs(*u_other - best->x) > 3.0) {
-        point.interpolated = true;
-        continue;
-      }
-      point.measured_offset = *u_other - *u_ref;
-      point.other = {*u_other, other_row};
-      measured[i] = true;
-      previous_offset = point.measured_offset;
-    }
 
-    // 5. Local fit of the offset along the seam.
+  // Reference positions, refined once: across the seam along the scanline where the seam
+  // is steep, vertically where it runs along the scanline.
+  struct ReferenceSample {
+    cv::Point2d position;
+    bool steep = false;
+    bool refined = false;
+  };
+  std::vector<std::vector<ReferenceSample>> reference(ordered.size());
+  for (size_t k = 0; k < ordered.size(); ++k) {
+    const auto& polyline = ordered[k];
+    reference[k].resize(polyline.pixels.size());
+    for (size_t i = 0; i < polyline.pixels.size(); ++i) {
+      const cv::Point p = polyline.pixels[i];
+      ReferenceSample& sample = reference[k][i];
+      sample.position = cv::Point2d(p);
+      sample.steep = std::abs(tangentAt(polyline.pixels, i, polyline.closed).y) >= min_sine;
+      if (sample.steep) {
+        if (auto u = refineTwice(images.reference_grey, true, p.y, p.x, profile, options.subpixel)) {
+          sample.position.x = *u;
+          sample.refined = true;
+        }
+      } else if (auto v = refineTwice(images.reference_grey, false, p.x, p.y, profile, options.subpixel)) {
+        sample.position.y = *v;
+      }
+    }
+  }
+
+  // 4. Sub-pixel measurement in the other view for one candidate; the candidate whose
+  // copy gives the most consistent row matches wins (a wrong seed offset re-attributes
+  // the copy's crossings and loses whole sides of the seam).
+  struct Measurement {
+    std::vector<std::vector<MatchedPoint>> points;
+    std::vector<std::vector<bool>> measured;
+    size_t measured_total = 0;
+    ViewRole role = ViewRole::kLeft;
+  };
+  auto measure = [&](const Candidate& candidate) {
+    Measurement m;
+    m.role = roles.front();
+    for (size_t r = 0; r < roles.size(); ++r) {
+      if (candidate.offset >= ranges[r].first && candidate.offset <= ranges[r].second) {
+        m.role = roles[r];
+        break;
+      }
+    }
+    std::vector<std::vector<PropagatedPixel>> propagated(other_edges.columns.size());
+    for (const auto& [pixel, offset] : candidate.reached) {
+      const int index = pixel.y - other_edges.first_row;
+      if (index >= 0 && index < static_cast<int>(propagated.size())) {
+        propagated[static_cast<size_t>(index)].push_back({pixel.x, offset});
+      }
+    }
+    for (size_t k = 0; k < ordered.size(); ++k) {
+      const size_t n = ordered[k].pixels.size();
+      std::vector<MatchedPoint> points(n);
+      std::vector<bool> measured(n, false);
+      double previous_offset = std::numeric_limits<double>::quiet_NaN();
+      for (size_t i = 0; i < n; ++i) {
+        const ReferenceSample& sample = reference[k][i];
+        MatchedPoint& point = points[i];
+        point.reference = sample.position;
+        point.measured_offset = std::numeric_limits<double>::quiet_NaN();
+        point.interpolated = true;
+        if (!sample.steep || !sample.refined) continue;
+        const int row = ordered[k].pixels[i].y;
+        const int index = row - other_edges.first_row;
+        if (index < 0 || index >= static_cast<int>(propagated.size()) || propagated[static_cast<size_t>(index)].empty()) continue;
+        // The other-view pixel attributed to this crossing (offset consistent with its own
+        // propagated offset), nearest the previous measurement along the seam.
+        const PropagatedPixel* best = nullptr;
+        double best_score = std::numeric_limits<double>::infinity();
+        for (const auto& other : propagated[static_cast<size_t>(index)]) {
+          const double offset = other.x - sample.position.x;
+          double score = std::abs(offset - other.offset);
+          if (std::isfinite(previous_offset)) score += 0.25 * std::abs(offset - previous_offset);
+          if (score < best_score) {
+            best_score = score;
+            best = &other;
+          }
+        }
+        if (!best || best_score > 4.0) continue;
+        double other_row = geometry.otherRow(m.role, sample.position, best->x);
+        auto u_other = refineAtRow(images.other_grey, other_row, best->x, profile, options.subpixel);
+        if (u_other) {
+          other_row = geometry.otherRow(m.role, sample.position, *u_other);
+          u_other = refineAtRow(images.other_grey, other_row, *u_other, profile, options.subpixel);
+        }
+        if (!u_other || std::abs(*u_other - best->x) > 3.0) continue;
+        point.measured_offset = *u_other - sample.position.x;
+        point.other = {*u_other, other_row};
+        point.interpolated = false;
+        measured[i] = true;
+        previous_offset = point.measured_offset;
+        ++m.measured_total;
+      }
+      m.points.push_back(std::move(points));
+      m.measured.push_back(std::move(measured));
+    }
+    return m;
+  };
+  Measurement chosen;
+  const Candidate* chosen_candidate = nullptr;
+  for (const auto& candidate : candidates) {
+    if (coverage_score(candidate) < 0.5 * best_coverage) continue;
+    Measurement m = measure(candidate);
+    if (!chosen_candidate || m.measured_total > chosen.measured_total) {
+      chosen = std::move(m);
+      chosen_candidate = &candidate;
+    }
+  }
+  result.seed_offset = chosen_candidate->offset;
+  result.seed_count = chosen_candidate->seed_count;
+  result.reference_role = chosen.role;
+  const ViewRole role = chosen.role;
+  for (const auto& [pixel, offset] : chosen_candidate->reached) result.other_pixels.push_back(pixel);
+  const size_t measured_total = chosen.measured_total;
+
+  // 5. Local fit of the offset along the seam.
+  for (size_t k = 0; k < ordered.size(); ++k) {
+    const auto& polyline = ordered[k];
+    const size_t n = polyline.pixels.size();
+    const std::vector<MatchedPoint>& points = chosen.points[k];
+    const std::vector<bool>& measured = chosen.measured[k];
     std::vector<size_t> measured_index;
     for (size_t i = 0; i < n; ++i) {
       if (measured[i]) measured_index.push_back(i);
     }
-    measured_total += measured_index.size();
     std::vector<MatchedPoint> kept;
     kept.reserve(n);
     if (!measured_index.empty()) {

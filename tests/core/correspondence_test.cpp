@@ -1,4 +1,7 @@
 #include "seampilot/core/correspondence.h"
+#include "seampilot/core/rectification.h"
+
+#include <opencv2/imgproc.hpp>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -85,6 +88,117 @@ TEST(Correspondence, PsvsShapesAndStyles) {
       }
     }
   }
+}
+
+}  // namespace
+}  // namespace seampilot
+
+namespace seampilot {
+namespace {
+
+TEST(Correspondence, PsvsStepEdges) {
+  for (SeamShape shape : {SeamShape::kStraight, SeamShape::kArc, SeamShape::kPolyline, SeamShape::kSquare}) {
+    const auto results = runPsvs({shape, SeamStyle::kStepEdge}, false);
+    ASSERT_FALSE(results.empty()) << toString(shape);
+    for (const auto& r : results) {
+      std::printf("step %s: %zu points, rms %.3f, max %.3f, dropped %d\n", toString(shape).c_str(), r.error.count,
+                  r.error.rms, r.error.max, r.correspondence.dropped_points);
+      EXPECT_LE(r.error.rms, 0.3) << toString(shape);
+      EXPECT_LE(r.error.max, 1.0) << toString(shape);
+    }
+  }
+}
+
+TEST(Correspondence, PsvsWithRefractionTerms) {
+  for (SeamShape shape : {SeamShape::kStraight, SeamShape::kPolyline}) {
+    const auto results = runPsvs({shape, SeamStyle::kDarkLine, 2.0, 1.0}, false);
+    ASSERT_FALSE(results.empty());
+    for (const auto& r : results) {
+      std::printf("l,m %s: %zu points, rms %.3f, max %.3f\n", toString(shape).c_str(), r.error.count, r.error.rms,
+                  r.error.max);
+      EXPECT_LE(r.error.rms, 0.3) << toString(shape);
+      EXPECT_LE(r.error.max, 1.0) << toString(shape);
+    }
+  }
+}
+
+TEST(Correspondence, PsvsTJunction) {
+  const auto results = runPsvs({SeamShape::kTJunction, SeamStyle::kDarkLine}, false);
+  ASSERT_EQ(results.size(), 2u);
+  for (const auto& r : results) {
+    std::printf("tjunction: %zu points, rms %.3f, max %.3f\n", r.error.count, r.error.rms, r.error.max);
+    EXPECT_LE(r.error.rms, 0.3);
+    EXPECT_LE(r.error.max, 1.0);
+  }
+}
+
+TEST(Correspondence, RectifiedStereoWithDistortionAndVergence) {
+  for (SeamShape shape : {SeamShape::kStraight, SeamShape::kArc, SeamShape::kPolyline, SeamShape::kSquare}) {
+    for (SeamStyle style : {SeamStyle::kDarkLine, SeamStyle::kStepEdge}) {
+      SynthesisOptions options;
+      options.rig = SynthRig::kStereo;
+      options.scene.shape = shape;
+      options.scene.style = style;
+      const SynthesizedScene scene = synthesize(options);
+      const StereoRectifier rectifier(*scene.stereo);
+      auto pair = rectifier.rectify(toGrey8(scene.left), toGrey8(scene.right));
+      ASSERT_TRUE(pair) << pair.message();
+      const cv::Mat1b left_edges = test::edgesForStyle(pair->left, style);
+      const cv::Mat1b right_edges = test::edgesForStyle(pair->right, style);
+      const RectifiedStereoGeometry geometry(rectifier.rectification());
+      for (const auto& truth : scene.ground_truth.seams) {
+        const Eigen::Vector3d mid = truth.points[truth.points.size() / 2];
+        const Eigen::Vector2d click = scene.stereo->left.project(mid);
+        const cv::Point2d rectified_click = rectifier.rectifiedFromLeft({click.x(), click.y()});
+        const auto seam = test::componentNear(left_edges, rectified_click);
+        ASSERT_GT(seam.size(), 20u);
+        auto correspondence = correspondSeam({pair->left, pair->right, left_edges, right_edges}, seam, geometry);
+        ASSERT_TRUE(correspondence) << correspondence.message();
+        std::vector<Eigen::Vector3d> points;
+        for (const auto& polyline : correspondence->polylines)
+          for (const auto& point : polyline) {
+            auto t = geometry.triangulate(ViewRole::kLeft, point.reference, point.other);
+            if (t) points.push_back(t->camera_point);
+          }
+        const auto error = test::errorAgainst(points, truth);
+        std::printf("stereo %s/%s: %zu points, rms %.3f, max %.3f, dropped %d\n", toString(shape).c_str(),
+                    toString(style).c_str(), error.count, error.rms, error.max, correspondence->dropped_points);
+        EXPECT_LE(error.rms, 0.3) << toString(shape) << "/" << toString(style);
+        EXPECT_LE(error.max, 1.0) << toString(shape) << "/" << toString(style);
+      }
+    }
+  }
+}
+
+TEST(Correspondence, ErrorsAreReported) {
+  SynthesisOptions options;
+  options.scene.shape = SeamShape::kStraight;
+  const SynthesizedScene scene = synthesize(options);
+  const cv::Mat grey8 = toGrey8(scene.complex);
+  const cv::Mat1b edges = test::edgesForStyle(grey8, SeamStyle::kDarkLine);
+  const PsvsMatchGeometry geometry(*scene.psvs);
+  CorrespondenceOptions bad;
+  bad.max_seeds = 1;
+  EXPECT_THAT(correspondSeam({grey8, grey8, edges, edges}, {{10, 10}}, geometry, bad).message(), HasSubstr("max seeds"));
+  EXPECT_THAT(correspondSeam({grey8, grey8, edges, edges}, {}, geometry).message(), HasSubstr("no pixels"));
+  EXPECT_THAT(correspondSeam({grey8, grey8, edges, edges}, {{600, 10}}, geometry).message(), HasSubstr("off the image"));
+  cv::Mat small = grey8(cv::Rect(0, 0, 100, 100)).clone();
+  EXPECT_THAT(correspondSeam({grey8, small, edges, edges}, {{10, 10}}, geometry).message(), HasSubstr("sizes differ"));
+  // A seam with no copy: an empty other-view edge image.
+  const cv::Mat1b no_edges = cv::Mat1b::zeros(edges.size());
+  const auto seam = test::componentNear(edges, {250, 250}, 300);
+  EXPECT_THAT(correspondSeam({grey8, grey8, edges, no_edges}, seam, geometry).message(), HasSubstr("no correspondence"));
+  // A horizontal drawn line on a blank image: along the scanlines everywhere.
+  cv::Mat1b line_edges = cv::Mat1b::zeros(edges.size());
+  cv::Mat line_grey(edges.size(), CV_8U, cv::Scalar(150));
+  cv::line(line_edges, {60, 200}, {200, 200}, 255);
+  cv::line(line_edges, {260, 200}, {400, 200}, 255);
+  cv::line(line_grey, {60, 200}, {200, 200}, 40);
+  cv::line(line_grey, {260, 200}, {400, 200}, 40);
+  std::vector<cv::Point> horizontal;
+  for (int x = 60; x <= 200; ++x) horizontal.emplace_back(x, 200);
+  EXPECT_THAT(correspondSeam({line_grey, line_grey, line_edges, line_edges}, horizontal, geometry).message(),
+              HasSubstr("along the scanlines"));
 }
 
 }  // namespace
