@@ -18,5 +18,6 @@ struct UsageError : std::runtime_error {
 };
 
 void addSynthCommand(CLI::App& app, Action& action);
+void addPathCommand(CLI::App& app, Action& action);
 
 }  // namespace seampilot::cli
