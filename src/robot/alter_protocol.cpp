@@ -41,6 +41,8 @@ std::string toString(FaultCode code) {
       return "protocol error";
     case FaultCode::kEmergencyStop:
       return "emergency stop";
+    case FaultCode::kLinkLost:
+      return "link lost during ALTER";
   }
   return "fault code " + std::to_string(static_cast<int>(code));
 }
@@ -296,7 +298,7 @@ class ProjectAlterCodec final : public AlterCodec {
       const std::uint8_t state = reader.u8();
       const std::uint8_t fault = reader.u8();
       if (state > 2) return Status::error(concat("STATUS: state ", static_cast<int>(state)));
-      if (fault > 7) return Status::error(concat("STATUS: fault code ", static_cast<int>(fault)));
+      if (fault > 8) return Status::error(concat("STATUS: fault code ", static_cast<int>(fault)));
       status.state = static_cast<ControllerState>(state);
       status.fault = static_cast<FaultCode>(fault);
       status.cycle = reader.u32();

@@ -143,7 +143,13 @@ std::optional<DecodeEvent> Decoder::next() {
         ++counters_.fill_bytes;
       } else {
         ++counters_.garbage_bytes;
-        at_boundary_ = false;
+        // A damaged start byte where a message should begin: report it like a damaged
+        // header, so the sender repeats at once instead of after its timeout.
+        if (at_boundary_) {
+          at_boundary_ = false;
+          ++head_;
+          return DecodeEvent{DecodeEvent::Kind::kHeaderCrcError, {}, {}};
+        }
       }
       ++head_;
       continue;
@@ -190,9 +196,9 @@ std::optional<DecodeEvent> Decoder::next() {
       return event;
     }
     if (count > max_payload_) {
-      // The payload that follows is scanned as garbage.
+      // The payload that follows is scanned as garbage (already NAKed: not at a boundary).
       head_ += kHeaderSize;
-      at_boundary_ = true;
+      at_boundary_ = false;
       event.kind = DecodeEvent::Kind::kTooLong;
       return event;
     }

@@ -43,7 +43,8 @@ void Link::start(TimePoint now) {
   transmitted_count_ = 0;
   delivered_.clear();
   ack_owed_ = false;
-  naked_resp_.reset();
+  strike_nak_.reset();
+  rep_pending_ = false;
   strikes_ = 0;
   control_out_.clear();
   queueControl(makeStrt(options_.address));
@@ -102,8 +103,7 @@ void Link::receive(std::span<const std::uint8_t> bytes, TimePoint now) {
       case DecodeEvent::Kind::kDataCrcError:
         if (running && !event->data.maintenance) {
           onResp(event->data.resp, now);  // the header itself passed its CRC
-          // The message we wait for, damaged: always worth a NAK, even a repeated one.
-          nak(NakReason::kDataCrc, event->data.num == static_cast<std::uint8_t>(received_ + 1));
+          nak(NakReason::kDataCrc);
         }
         break;
       case DecodeEvent::Kind::kTooLong:
@@ -138,6 +138,7 @@ void Link::tick(TimePoint now) {
       if (state_ != LinkState::kRunning) return;
       queueControl(makeRep(last_sent_num_, options_.address));
       ++counters_.reps_sent;
+      rep_pending_ = true;
       break;
   }
   timer_ = now + options_.retransmit_timeout;
@@ -203,7 +204,17 @@ void Link::onControl(const ControlMessage& message, TimePoint now) {
       onResp(message.rcvr, now);
       if (!outstanding_.empty()) {
         next_to_transmit_ = 0;  // go back to A+1
-        strike("NAK, " + toString(static_cast<NakReason>(message.subtype)));
+        const auto reason = static_cast<NakReason>(message.subtype);
+        if (reason == NakReason::kRepResponse && rep_pending_) {
+          rep_pending_ = false;  // the answer to our REP: the timeout already counted
+        } else if (strike_nak_ && strike_nak_->first == acked_ &&
+                   now - strike_nak_->second < options_.retransmit_timeout) {
+          // The same loss reported again (frames in flight behind the damaged one): resend, no new strike.
+          ++counters_.repeated_naks;
+        } else {
+          strike_nak_ = std::pair{acked_, now};
+          strike("NAK, " + toString(reason));
+        }
         if (state_ == LinkState::kRunning) timer_ = now + options_.retransmit_timeout;
       }
       return;
@@ -212,7 +223,7 @@ void Link::onControl(const ControlMessage& message, TimePoint now) {
       if (message.sndr == received_) {
         ack_owed_ = true;
       } else {
-        nak(NakReason::kRepResponse, true);
+        nak(NakReason::kRepResponse);
       }
       return;
   }
@@ -229,7 +240,6 @@ void Link::onData(const DataMessage& message, TimePoint now) {
       return;
     }
     received_ = expected;
-    naked_resp_.reset();
     delivered_.push_back(message.payload);
     ++counters_.data_received;
     ack_owed_ = true;
@@ -250,6 +260,8 @@ void Link::onResp(std::uint8_t resp, TimePoint now) {
   transmitted_count_ = transmitted_count_ > advance ? transmitted_count_ - advance : 0;
   acked_ = resp;
   strikes_ = 0;
+  strike_nak_.reset();
+  rep_pending_ = false;
   if (outstanding_.empty()) {
     timer_.reset();
   } else {
@@ -257,14 +269,7 @@ void Link::onResp(std::uint8_t resp, TimePoint now) {
   }
 }
 
-void Link::nak(NakReason reason, bool always) {
-  // One NAK per loss: errors in messages still in flight behind the first damaged one
-  // would each rewind the sender again and count as strikes.
-  if (!always && naked_resp_ == received_) {
-    ++counters_.naks_suppressed;
-    return;
-  }
-  naked_resp_ = received_;
+void Link::nak(NakReason reason) {
   encode(makeNak(reason, received_, options_.address), control_out_);
   ++counters_.naks_sent;
   ack_owed_ = false;  // the NAK carries RESP

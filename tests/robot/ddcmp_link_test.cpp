@@ -215,16 +215,24 @@ TEST(DdcmpLink, HaltsAfterEightSuccessiveTimeouts) {
 }
 
 TEST(DdcmpLink, HaltsAfterEightSuccessiveNaks) {
-  Wire wire;
+  LinkOptions options;
+  options.retransmit_timeout = 50ms;
+  Wire wire(options);
   wire.startBoth();
   wire.a_to_b_filter = [](Bytes& bytes) {
     if (!bytes.empty() && bytes[0] == kSoh) bytes[kHeaderSize] ^= 0xFF;  // every data message damaged
   };
   ASSERT_TRUE(wire.a.send(payloadOf(1), wire.clock.now()));
-  wire.run(30);
+  // NAKs repeating a loss within the retransmit timeout rewind but count once: the link
+  // halts after 8 counted NAKs, i.e. after 7 timeouts' worth of time.
+  wire.run(340);
+  EXPECT_TRUE(wire.a.isRunning());
+  wire.run(60);
   EXPECT_EQ(wire.a.state(), LinkState::kHalted);
-  EXPECT_NE(wire.a.haltReason().find("NAK, data CRC error"), std::string::npos) << wire.a.haltReason();
-  EXPECT_EQ(wire.b.counters().naks_sent, 8u);
+  EXPECT_NE(wire.a.haltReason().find("8 successive timeouts or NAKs (last: NAK, data CRC error)"), std::string::npos)
+      << wire.a.haltReason();
+  EXPECT_GT(wire.a.counters().repeated_naks, 100u);
+  EXPECT_GT(wire.b.counters().naks_sent, 100u);
 }
 
 TEST(DdcmpLink, PeerRestartHaltsTheRunningLink) {

@@ -114,11 +114,15 @@ TEST(DdcmpCodec, ResynchronisesAfterGarbageWithStrayStartBytes) {
   encode(makeAck(1), stream);
   decoder.feed(stream);
   const auto events = decodeAll(decoder);
-  ASSERT_EQ(events.size(), 2u);  // inside garbage, stray start bytes with bad CRCs are not reported
-  EXPECT_EQ(events[0].kind, DecodeEvent::Kind::kData);
-  EXPECT_EQ(events[0].data, data);
-  EXPECT_EQ(events[1].kind, DecodeEvent::Kind::kControl);
-  EXPECT_EQ(events[1].control, makeAck(1));
+  // Garbage where the first message was expected is reported once; inside the garbage,
+  // stray start bytes with bad CRCs are not.
+  ASSERT_EQ(events.size(), 4u);
+  EXPECT_EQ(events[0].kind, DecodeEvent::Kind::kHeaderCrcError);
+  EXPECT_EQ(events[1].kind, DecodeEvent::Kind::kData);
+  EXPECT_EQ(events[1].data, data);
+  EXPECT_EQ(events[2].kind, DecodeEvent::Kind::kHeaderCrcError);  // 0x42 after the data message
+  EXPECT_EQ(events[3].kind, DecodeEvent::Kind::kControl);
+  EXPECT_EQ(events[3].control, makeAck(1));
   EXPECT_GT(decoder.counters().garbage_bytes, 0u);
 }
 
@@ -154,6 +158,20 @@ TEST(DdcmpCodec, DataCrcErrorKeepsTheHeader) {
   EXPECT_EQ(events[0].data.resp, 5);
   EXPECT_EQ(events[0].data.num, 6);
   EXPECT_EQ(events[1].control, makeAck(6));
+}
+
+TEST(DdcmpCodec, DamagedStartByteIsReportedWhereAMessageWasExpected) {
+  Decoder decoder;
+  Bytes stream = encode(makeAck(1));
+  Bytes lost = encode(makeAck(2));
+  lost[0] ^= 0x20;  // ENQ 0x05 -> 0x25
+  stream.insert(stream.end(), lost.begin(), lost.end());
+  encode(makeAck(3), stream);
+  decoder.feed(stream);
+  const auto events = decodeAll(decoder);
+  ASSERT_EQ(events.size(), 3u);
+  EXPECT_EQ(events[1].kind, DecodeEvent::Kind::kHeaderCrcError);
+  EXPECT_EQ(events[2].control, makeAck(3));
 }
 
 TEST(DdcmpCodec, DroppedPayloadByteCostsOnlyThatMessage) {

@@ -69,6 +69,7 @@ enum class FaultCode : std::uint8_t {
   kStepLimit = 5,  // the controller's own per-cycle limit
   kProtocol = 6,   // a message the controller could not use
   kEmergencyStop = 7,
+  kLinkLost = 8,  // the DDCMP link halted or the line died during ALTER
 };
 std::string toString(ControllerState state);
 std::string toString(FaultCode code);

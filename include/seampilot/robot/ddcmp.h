@@ -85,7 +85,7 @@ struct DecodeEvent {
   enum class Kind {
     kControl,         // `control` holds the message
     kData,            // `data` holds the message (also maintenance)
-    kHeaderCrcError,  // where a message was expected, its header CRC failed: NAK reason 1
+    kHeaderCrcError,  // where a message was expected, a damaged header or start byte: NAK reason 1
     kDataCrcError,    // header fine (`data` has it, without payload), data CRC failed: NAK reason 2
     kTooLong,         // header fine, count above the receiver's limit: NAK reason 16
     kFormatError,     // header CRC fine but the header makes no sense: NAK reason 17
@@ -103,9 +103,11 @@ struct DecoderCounters {
 };
 
 // Streaming decoder: feed bytes as they arrive, take events. Framing is recovered by
-// scanning for a start byte whose header CRC is valid; a header CRC failure is reported
-// only where a message was expected (right after the previous message and its fill),
-// not for every stray start byte in garbage.
+// scanning for a start byte whose header CRC is valid. A header error (kHeaderCrcError)
+// is reported only where a message was expected (at the start of the stream or right
+// after the previous message and its fill): a start byte whose header CRC fails, or a
+// byte there that is neither fill nor a start byte (the start byte itself damaged or
+// lost). Stray start bytes inside garbage are skipped silently.
 class Decoder {
  public:
   explicit Decoder(std::size_t max_payload = 512);

@@ -42,8 +42,8 @@ struct LinkCounters {
   std::uint64_t duplicates = 0;     // already received, re-ACKed
   std::uint64_t out_of_sequence = 0;
   std::uint64_t naks_sent = 0;
-  std::uint64_t naks_suppressed = 0;  // repeated NAKs for the same loss, not sent
   std::uint64_t naks_received = 0;
+  std::uint64_t repeated_naks = 0;  // NAKs repeating a loss already counted
   std::uint64_t reps_sent = 0;
   std::uint64_t timeouts = 0;
   std::uint64_t maintenance_ignored = 0;
@@ -86,7 +86,7 @@ class Link {
   void onControl(const ControlMessage& message, TimePoint now);
   void onData(const DataMessage& message, TimePoint now);
   void onResp(std::uint8_t resp, TimePoint now);
-  void nak(NakReason reason, bool always = false);
+  void nak(NakReason reason);
   void strike(const std::string& what);
   void enterRunning();
   void queueControl(const ControlMessage& message) { encode(message, control_out_); }
@@ -106,7 +106,10 @@ class Link {
   // Receiver: R = last received in sequence.
   std::uint8_t received_ = 0;
   bool ack_owed_ = false;
-  std::optional<std::uint8_t> naked_resp_;  // RESP of the last NAK, until a message is accepted
+  // The last NAK that counted as a strike (its RESP and time): NAKs repeating it within
+  // the retransmit timeout (frames in flight behind a damaged one) rewind but do not count.
+  std::optional<std::pair<std::uint8_t, TimePoint>> strike_nak_;
+  bool rep_pending_ = false;  // a REP is out; the NAK (reason 3) answering it is no new strike
   std::deque<Bytes> delivered_;
 
   std::optional<TimePoint> timer_;
