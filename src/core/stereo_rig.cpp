@@ -6,8 +6,13 @@
 namespace seampilot {
 
 Status StereoRig::validate() const {
-  if (Status s = left.validate(); !s) return Status::error("left camera (M1/D1): " + s.message());
-  if (Status s = right.validate(); !s) return Status::error("right camera (M2/D2): " + s.message());
+  // stereo_calib's files carry no image size: 0 x 0 means "not known yet", and then only
+  // the geometry is checked (the caller fills the size from the images).
+  const bool size_unknown = left.width == 0 && left.height == 0 && right.width == 0 && right.height == 0;
+  PinholeCamera left_checked = left, right_checked = right;
+  if (size_unknown) left_checked.width = left_checked.height = right_checked.width = right_checked.height = 1;
+  if (Status s = left_checked.validate(); !s) return Status::error("left camera (M1/D1): " + s.message());
+  if (Status s = right_checked.validate(); !s) return Status::error("right camera (M2/D2): " + s.message());
   if (left.width != right.width || left.height != right.height) {
     return Status::error(detail::concat("left image is ", left.width, "x", left.height, " but right image is ",
                                         right.width, "x", right.height));

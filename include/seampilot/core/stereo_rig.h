@@ -25,7 +25,8 @@ struct StereoRig {
   std::optional<StereoRectification> rectification;
 
   // Names the problem: a camera's parameters, different image sizes, zero baseline,
-  // a non-orthonormal R.
+  // a non-orthonormal R. Sizes of 0 x 0 for both cameras mean "not known" (stereo_calib's
+  // files do not store them) and pass.
   [[nodiscard]] Status validate() const;
 
   [[nodiscard]] double baseline() const { return right_from_left.translation().norm(); }
