@@ -141,6 +141,8 @@ Status runMorphology(const StepContext& context, const cv::Mat& in, cv::Mat& out
   return Status::ok();
 }
 
+}  // namespace
+
 // Zhang-Suen thinning (Zhang & Suen 1984, as cv::ximgproc::thinning THINNING_ZHANGSUEN) on a
 // zero-padded copy, so pixels on the image border thin too. Only contour pixels are visited:
 // each sub-iteration looks at the current candidates instead of the whole image.
@@ -233,6 +235,8 @@ void zhangSuenThin(const cv::Mat& binary, cv::Mat& out) {
     for (int x = 0; x < cols; ++x) dst[x] = src[x] ? 255 : 0;
   }
 }
+
+namespace {
 
 // Laplacian of Gaussian (seed 001 eq. 16, computed as a Gaussian then the 3x3 Laplacian) and
 // its zero crossings: between two 4-neighbours whose responses differ in sign, the one closer

@@ -126,4 +126,10 @@ bool isBinaryImage(const cv::Mat& image);
 // cv::COLOR_BGR2GRAY), for the histogram dock. An empty image gives all zeros.
 std::array<int, 256> greyHistogram(const cv::Mat& image);
 
+// Zhang-Suen thinning of a binary CV_8UC1 image (non-zero = foreground) to a 1 px
+// 8-connected skeleton (0/255); pixels on the border thin too. Pixel for pixel what
+// cv::ximgproc::thinning(THINNING_ZHANGSUEN) gives inside the image, much faster: only
+// contour pixels are visited.
+void zhangSuenThin(const cv::Mat& binary, cv::Mat& out);
+
 }  // namespace seampilot
