@@ -35,8 +35,19 @@ std::vector<Measured> runPsvs(const PsvsCase& c, bool click_left_copy, std::stri
   options.m_mm = c.m;
   const SynthesizedScene scene = synthesize(options);
   const cv::Mat grey8 = toGrey8(scene.complex);
-  const cv::Mat1b edges = test::edgesForStyle(grey8, c.style);
+  cv::Mat1b edges = test::edgesForStyle(grey8, c.style);
   const PsvsMatchGeometry geometry(*scene.psvs);
+  if (c.style == SeamStyle::kStepEdge) {
+    std::vector<cv::Point2d> left_outline, right_outline;
+    for (const auto& point : test::plateOutline(scene.scene)) {
+      const auto pixels = geometry.model().project(point);
+      if (!pixels) continue;
+      left_outline.emplace_back(pixels->left.x(), pixels->left.y());
+      right_outline.emplace_back(pixels->right.x(), pixels->right.y());
+    }
+    test::eraseNear(edges, left_outline, 3);
+    test::eraseNear(edges, right_outline, 3);
+  }
   std::vector<Measured> results;
   for (const auto& truth : scene.ground_truth.seams) {
     // Click on the copy of the seam's middle point.
@@ -143,7 +154,15 @@ TEST(Correspondence, RectifiedStereoWithDistortionAndVergence) {
       const StereoRectifier rectifier(*scene.stereo);
       auto pair = rectifier.rectify(toGrey8(scene.left), toGrey8(scene.right));
       ASSERT_TRUE(pair) << pair.message();
-      const cv::Mat1b left_edges = test::edgesForStyle(pair->left, style);
+      cv::Mat1b left_edges = test::edgesForStyle(pair->left, style);
+      if (style == SeamStyle::kStepEdge) {  // the user erases the plate's outline in the view they pick in
+        std::vector<cv::Point2d> outline;
+        for (const auto& point : test::plateOutline(scene.scene)) {
+          const Eigen::Vector2d pixel = scene.stereo->left.project(point);
+          outline.push_back(rectifier.rectifiedFromLeft({pixel.x(), pixel.y()}));
+        }
+        test::eraseNear(left_edges, outline, 3);
+      }
       const cv::Mat1b right_edges = test::edgesForStyle(pair->right, style);
       const RectifiedStereoGeometry geometry(rectifier.rectification());
       for (const auto& truth : scene.ground_truth.seams) {

@@ -14,10 +14,29 @@ cv::Mat1b edgesForStyle(const cv::Mat& grey8, SeamStyle style) {
     cv::ximgproc::thinning(dark, edges, cv::ximgproc::THINNING_ZHANGSUEN);
   } else {
     cv::Mat blurred;
-    cv::GaussianBlur(grey8, blurred, cv::Size(5, 5), 1.2);
-    cv::Canny(blurred, edges, 20, 50, 3, true);
+    cv::GaussianBlur(grey8, blurred, cv::Size(9, 9), 2.0);
+    cv::Canny(blurred, edges, 30, 60, 3, true);
   }
   return edges;
+}
+
+std::vector<Eigen::Vector3d> plateOutline(const Scene& scene, double spacing_mm) {
+  const Eigen::Vector2d corners[4] = {scene.plate_min, {scene.plate_max.x(), scene.plate_min.y()}, scene.plate_max,
+                                      {scene.plate_min.x(), scene.plate_max.y()}};
+  std::vector<Eigen::Vector3d> outline;
+  for (int side = 0; side < 4; ++side) {
+    const Eigen::Vector2d a = corners[side], b = corners[(side + 1) % 4];
+    const int steps = std::max(1, static_cast<int>(std::ceil((b - a).norm() / spacing_mm)));
+    for (int k = 0; k < steps; ++k) outline.push_back(scene.cameraPoint(a + (b - a) * (static_cast<double>(k) / steps)));
+  }
+  return outline;
+}
+
+void eraseNear(cv::Mat1b& edges, const std::vector<cv::Point2d>& outline, int radius) {
+  constexpr int kShift = 4;
+  std::vector<cv::Point> fixed;
+  for (const auto& p : outline) fixed.emplace_back(cvRound(p.x * (1 << kShift)), cvRound(p.y * (1 << kShift)));
+  cv::polylines(edges, fixed, true, cv::Scalar(0), 2 * radius + 1, cv::LINE_8, kShift);
 }
 
 std::vector<cv::Point> componentNear(const cv::Mat1b& edges, cv::Point2d pixel, int radius) {

@@ -11,8 +11,17 @@
 namespace seampilot::test {
 
 // Binary 1-px edges of dark lines (threshold below the plate, thinned) or of step edges
-// (Canny), on an 8-bit image.
+// (Canny on a blurred image, thresholds set for a step of 30+ grey levels over a texture of
+// 15 grey levels RMS), on an 8-bit image.
 cv::Mat1b edgesForStyle(const cv::Mat& grey8, SeamStyle style);
+
+// The plate's outline in the scene's camera frame, closed, every <= spacing_mm.
+std::vector<Eigen::Vector3d> plateOutline(const Scene& scene, double spacing_mm = 0.5);
+
+// What a user does with the erase tool before clicking a step seam (the seam ends on the
+// plate's outline, a stronger edge): clears edge pixels within `radius` px of the closed
+// image polyline.
+void eraseNear(cv::Mat1b& edges, const std::vector<cv::Point2d>& outline, int radius);
 
 // The connected edge component nearest to `pixel` (8-connected, within `radius`).
 std::vector<cv::Point> componentNear(const cv::Mat1b& edges, cv::Point2d pixel, int radius = 6);
