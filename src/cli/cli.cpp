@@ -15,6 +15,7 @@ int run(const std::vector<std::string>& arguments, std::ostream& out, std::ostre
   app.set_version_flag("--version", "seampilot-cli 0.1.0");
   Action action;
   addSynthCommand(app, action);
+  addRobotCommands(app, action);
   addPathCommand(app, action);
 
   std::vector<std::string> reversed(arguments.rbegin(), arguments.rend());

@@ -18,6 +18,7 @@ struct UsageError : std::runtime_error {
 };
 
 void addSynthCommand(CLI::App& app, Action& action);
+void addRobotCommands(CLI::App& app, Action& action);  // pose, jog, send (robot_commands.cpp)
 void addPathCommand(CLI::App& app, Action& action);
 
 }  // namespace seampilot::cli

@@ -297,10 +297,11 @@ Status writeVplusProgram(const std::filesystem::path& path, std::span<const Isom
 
 // ---- path files ----
 
-Result<std::vector<Isometry3>> readPathFile(const std::filesystem::path& path) {
+Result<std::vector<Isometry3>> readPathFile(const std::filesystem::path& path, std::vector<int>* line_numbers) {
   std::ifstream in(path);
   if (!in) return Status::error(path.string() + ": cannot open the path file");
   std::vector<Isometry3> poses;
+  if (line_numbers) line_numbers->clear();
   std::string line;
   int line_number = 0;
   while (std::getline(in, line)) {
@@ -332,6 +333,7 @@ Result<std::vector<Isometry3>> readPathFile(const std::filesystem::path& path) {
     angles.pitch = degToRad(values[4]);
     angles.roll = degToRad(values[5]);
     poses.push_back(makeIsometry(rotationFromSeedEuler(angles), Eigen::Vector3d(values[0], values[1], values[2])));
+    if (line_numbers) line_numbers->push_back(line_number);
   }
   if (poses.empty()) return Status::error(path.string() + ": the path file has no points");
   return poses;

@@ -104,15 +104,15 @@ void PumaSimulator::poll() {
   flush();
 }
 
-void PumaSimulator::run(const std::atomic<bool>& stop) {
-  while (!stop.load()) {
+void PumaSimulator::run(const std::atomic<bool>& stop, TimePoint until) {
+  while (!stop.load() && clock_.now() < until) {
     poll();
     if (!line_error_.empty()) {
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
       continue;
     }
     // Sleep on the line until bytes arrive or the next cycle is due.
-    Duration wait = std::chrono::milliseconds(5);
+    Duration wait = std::min<Duration>(std::chrono::milliseconds(5), std::max(Duration::zero(), until - clock_.now()));
     if (state_ == ControllerState::kAltering) {
       wait = std::min(wait, std::max(Duration::zero(), next_tick_ - clock_.now()));
     }

@@ -237,9 +237,11 @@ TEST(Motion, PathFileRoundTripAndErrorsNameTheLine) {
     std::ofstream out(path);
     out << "# a weld seam\n600 0 200 180 0 0\n\n  610 5 200 180 0 10  # second\n";
   }
-  auto poses = readPathFile(path);
+  std::vector<int> lines;
+  auto poses = readPathFile(path, &lines);
   ASSERT_TRUE(poses) << poses.message();
   ASSERT_EQ(poses->size(), 2u);
+  EXPECT_EQ(lines, (std::vector<int>{2, 4}));
   const Eigen::Matrix3d expected = rotationFromSeedEuler({degToRad(180), 0, degToRad(10)});
   EXPECT_MATRIX_NEAR((*poses)[1].linear(), expected, 1e-12);
   EXPECT_MATRIX_NEAR((*poses)[1].translation(), Eigen::Vector3d(610, 5, 200), 0.0);

@@ -80,8 +80,9 @@ class PumaSimulator {
 
   // Reads what arrived, runs link and ALTER cycles that are due, writes the replies.
   void poll();
-  // poll() in a loop, waiting on the line between events, until `stop` becomes true.
-  void run(const std::atomic<bool>& stop);
+  // poll() in a loop, waiting on the line between events, until `stop` becomes true
+  // (or the clock passes `until`).
+  void run(const std::atomic<bool>& stop, TimePoint until = TimePoint::max());
   // A controller restart: ALTER ends without a fault report, the link starts over (STRT).
   void restart();
 
