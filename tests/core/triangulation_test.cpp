@@ -5,7 +5,6 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cmath>
 #include <cstddef>
 #include <cstdio>
@@ -413,11 +412,9 @@ TEST(Triangulation, BatchEqualsSinglePointsAndKeepsGoingAfterAFailure) {
 }
 
 // Hot path: a 1,000-point seam through one triangulator. The per-point path must not
-// allocate (counted by the operator new replacement above). Timing: the target is well
-// under 0.1 ms per seam; measured 0.21-0.23 ms (best of 30) on the 2-core development VM,
-// latency-bound (~2 Newton steps, each a dependent chain of divisions), so this only
-// guards against regressions at 0.5 ms. See docs/geometry-triangulation.md.
-TEST(Triangulation, ThousandPointSeamDoesNotAllocateAndStaysFast) {
+// allocate (counted by the operator new replacement above). Speed is measured by the
+// benchmarks (tests/benchmarks), never asserted here.
+TEST(Triangulation, ThousandPointSeamDoesNotAllocate) {
   const auto rig = randomRig();
   auto triangulator = StereoTriangulator::create(rig.left.projection(), rig.right.projection());
   ASSERT_TRUE(triangulator) << triangulator.message();
@@ -429,17 +426,13 @@ TEST(Triangulation, ThousandPointSeamDoesNotAllocateAndStaysFast) {
     lefts.push_back(rig.left.project(truth) + Eigen::Vector2d(gaussian(0.3), gaussian(0.3)));
     rights.push_back(rig.right.project(truth) + Eigen::Vector2d(gaussian(0.3), gaussian(0.3)));
   }
-  double best_ms = std::numeric_limits<double>::infinity();
   int succeeded = 0;
   const long allocations_before = allocationCount();
   for (int run = 0; run < 30; ++run) {
-    const auto start = std::chrono::steady_clock::now();
     for (int i = 0; i < kPoints; ++i) {
       const auto point = triangulator->triangulate(lefts[i], rights[i]);
       succeeded += point.isOk() && point->position.allFinite() ? 1 : 0;
     }
-    const auto stop = std::chrono::steady_clock::now();
-    best_ms = std::min(best_ms, std::chrono::duration<double, std::milli>(stop - start).count());
   }
   EXPECT_EQ(allocationCount() - allocations_before, 0);
   const long probe_before = allocationCount();
@@ -449,11 +442,6 @@ TEST(Triangulation, ThousandPointSeamDoesNotAllocateAndStaysFast) {
   }
   EXPECT_EQ(allocationCount() - probe_before, 1) << "the allocation counter must see a vector's allocation";
   EXPECT_EQ(succeeded, 30 * kPoints);
-  RecordProperty("best_ms_per_1000_points", std::to_string(best_ms));
-  std::printf("[ timing ] 1000-point seam: best of 30 runs %.4f ms\n", best_ms);
-#ifdef NDEBUG
-  EXPECT_LT(best_ms, 0.5);
-#endif
 }
 
 // PSVS virtual cameras (seed 000 eq. 9) as projection matrices: triangulate() must equal
