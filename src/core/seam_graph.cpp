@@ -12,7 +12,7 @@ namespace {
 // Ring order N, NE, E, SE, S, SW, W, NW.
 constexpr int kRingDx[8] = {0, 1, 1, 1, 0, -1, -1, -1};
 constexpr int kRingDy[8] = {-1, -1, 0, 1, 1, 1, 0, -1};
-constexpr int kMinSpurLength = 4;  // end branches shorter than this are skeleton noise
+constexpr int kMinSpurLength = 10;  // end branches shorter than this are skeleton or texture noise
 
 struct Raster {
   cv::Mat1b mask;      // 255 = seam pixel, with a 1-pixel empty border
