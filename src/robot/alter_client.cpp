@@ -1,7 +1,5 @@
 #include "seampilot/robot/alter_client.h"
 
-#include "seampilot/robot/puma_simulator.h"
-
 namespace seampilot::robot {
 
 using detail::concat;

@@ -326,4 +326,10 @@ std::unique_ptr<AlterCodec> makeProjectAlterCodec() {
   return std::make_unique<ProjectAlterCodec>();
 }
 
+ddcmp::LinkOptions alterLinkOptions() {
+  ddcmp::LinkOptions options;
+  options.retransmit_timeout = std::chrono::milliseconds(20);
+  return options;
+}
+
 }  // namespace seampilot::robot

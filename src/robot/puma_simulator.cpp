@@ -11,12 +11,6 @@ namespace seampilot::robot {
 
 using detail::concat;
 
-ddcmp::LinkOptions alterLinkOptions() {
-  ddcmp::LinkOptions options;
-  options.retransmit_timeout = std::chrono::milliseconds(20);
-  return options;
-}
-
 Joints defaultHomeJoints() {
   Joints q;
   q << 0.0, -60.0, 15.0, 0.0, 45.0, 0.0;

@@ -18,6 +18,7 @@
 #include <variant>
 
 #include "seampilot/robot/alter.h"
+#include "seampilot/robot/ddcmp_link.h"
 #include "seampilot/robot/transport.h"
 
 namespace seampilot::robot {
@@ -108,5 +109,10 @@ class AlterCodec {
 
 // The layout of docs/alter-protocol.md (version 1).
 std::unique_ptr<AlterCodec> makeProjectAlterCodec();
+
+// The DDCMP options SeamPilot uses on the ALTER link: V+'s 3 s retransmit timeout is
+// about 100 cycles, so both ends use 20 ms, less than one cycle (project choice,
+// docs/alter-protocol.md; raise it on slow lines, where a message takes longer than that).
+ddcmp::LinkOptions alterLinkOptions();
 
 }  // namespace seampilot::robot

@@ -150,7 +150,8 @@ Status writeVplusProgram(const std::filesystem::path& path, std::span<const Isom
 // (R = Rz(roll) Ry(pitch) Rx(yaw)); '#' starts a comment; blank lines are skipped. The
 // poses are flange poses W_T_F. Errors name the file and line.
 // `line_numbers` (when given) gets each point's line in the file, for messages.
-Result<std::vector<Isometry3>> readPathFile(const std::filesystem::path& path, std::vector<int>* line_numbers = nullptr);
+Result<std::vector<Isometry3>> readPathFile(const std::filesystem::path& path,
+                                            std::vector<int>* line_numbers = nullptr);
 Status writePathFile(const std::filesystem::path& path, std::span<const Isometry3> world_from_flange);
 
 }  // namespace seampilot::robot

@@ -26,11 +26,6 @@
 
 namespace seampilot::robot {
 
-// The DDCMP options SeamPilot uses on the ALTER link: V+'s 3 s retransmit timeout is
-// about 100 cycles, so both ends use 20 ms, less than one cycle (project choice,
-// docs/robot.md; raise it on slow lines, where a message takes longer than that).
-ddcmp::LinkOptions alterLinkOptions();
-
 // A weld-ready pose: flange about (750, 190, 0) mm, pointing down, "left up noflip".
 Joints defaultHomeJoints();
 
