@@ -12,11 +12,17 @@ std::mt19937_64& rng() {
   return generator;
 }
 
-double uniform(double low, double high) { return std::uniform_real_distribution<double>(low, high)(rng()); }
+double uniform(double low, double high) {
+  return std::uniform_real_distribution<double>(low, high)(rng());
+}
 
-double gaussian(double sigma) { return std::normal_distribution<double>(0.0, sigma)(rng()); }
+double gaussian(double sigma) {
+  return std::normal_distribution<double>(0.0, sigma)(rng());
+}
 
-std::filesystem::path sourceDir() { return SEAMPILOT_SOURCE_DIR; }
+std::filesystem::path sourceDir() {
+  return SEAMPILOT_SOURCE_DIR;
+}
 
 std::filesystem::path sharedDataDir() {
   if (const char* override_dir = std::getenv("SEAMPILOT_SHARED_DATA")) return override_dir;

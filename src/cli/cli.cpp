@@ -8,9 +8,10 @@
 namespace seampilot::cli {
 
 int run(const std::vector<std::string>& arguments, std::ostream& out, std::ostream& err) {
-  CLI::App app{"seampilot-cli: SeamPilot's headless front end (same core as the GUI).\n"
-               "Exit codes: 0 success, 1 failure, 2 bad usage.",
-               "seampilot-cli"};
+  CLI::App app{
+      "seampilot-cli: SeamPilot's headless front end (same core as the GUI).\n"
+      "Exit codes: 0 success, 1 failure, 2 bad usage.",
+      "seampilot-cli"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "seampilot-cli 0.1.0");
   Action action;

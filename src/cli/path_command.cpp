@@ -96,8 +96,10 @@ Status runPath(const PathArguments& args, std::ostream& out) {
     throw UsageError("give either --complex IMG (PSVS) or --left IMG --right IMG (two cameras)");
   }
   if (!psvs && (args.left.empty() || args.right.empty())) throw UsageError("two cameras need both --left and --right");
-  if (args.max_seeds < 2 || args.max_seeds > 100) throw UsageError(detail::concat("--max-seeds ", args.max_seeds, ": must be in 2..100"));
-  if (args.points < 3 || args.points > 1000) throw UsageError(detail::concat("--points ", args.points, ": must be in 3..1000"));
+  if (args.max_seeds < 2 || args.max_seeds > 100)
+    throw UsageError(detail::concat("--max-seeds ", args.max_seeds, ": must be in 2..100"));
+  if (args.points < 3 || args.points > 1000)
+    throw UsageError(detail::concat("--points ", args.points, ": must be in 3..1000"));
   auto format = pathFormatFromString(args.format);
   if (!format) throw UsageError("--format: " + format.message());
 
@@ -126,14 +128,16 @@ Status runPath(const PathArguments& args, std::ostream& out) {
   if (!(depth.min_mm > 0 && depth.max_mm > depth.min_mm)) throw UsageError("--depth-range: need 0 < MIN < MAX");
   std::string camera_frame;
   if (psvs) {
-    if (std::filesystem::is_directory(args.rig)) return Status::error("--rig " + args.rig + ": a PSVS needs a psvs.yml file, not a folder");
+    if (std::filesystem::is_directory(args.rig))
+      return Status::error("--rig " + args.rig + ": a PSVS needs a psvs.yml file, not a folder");
     auto rig = readPsvsRig(args.rig);
     if (!rig) return rig.status();
     auto image = readImage(args.complex, "complex");
     if (!image) return image.status();
     if (image->cols != rig->image_width || image->rows != rig->image_height) {
       return Status::error(detail::concat("complex image ", args.complex, " is ", image->cols, "x", image->rows,
-                                          " but the rig ", args.rig, " is for ", rig->image_width, "x", rig->image_height));
+                                          " but the rig ", args.rig, " is for ", rig->image_width, "x",
+                                          rig->image_height));
     }
     geometry = std::make_unique<PsvsMatchGeometry>(*rig, depth);
     reference_image = other_image = *image;
@@ -149,8 +153,8 @@ Status runPath(const PathArguments& args, std::ostream& out) {
     auto right = readImage(args.right, "right");
     if (!right) return right.status();
     if (left->size() != right->size()) {
-      return Status::error(detail::concat("left image ", args.left, " is ", left->cols, "x", left->rows, " but right image ",
-                                          args.right, " is ", right->cols, "x", right->rows));
+      return Status::error(detail::concat("left image ", args.left, " is ", left->cols, "x", left->rows,
+                                          " but right image ", args.right, " is ", right->cols, "x", right->rows));
     }
     StereoRig sized = *rig;
     if (sized.left.width == 0) {
@@ -194,8 +198,9 @@ Status runPath(const PathArguments& args, std::ostream& out) {
         corner = rectifier->rectifiedFromLeft(corner);
         far_corner = rectifier->rectifiedFromLeft(far_corner);
       }
-      const cv::Rect area(cv::Point(cvFloor(std::min(corner.x, far_corner.x)), cvFloor(std::min(corner.y, far_corner.y))),
-                          cv::Point(cvCeil(std::max(corner.x, far_corner.x)), cvCeil(std::max(corner.y, far_corner.y))));
+      const cv::Rect area(
+          cv::Point(cvFloor(std::min(corner.x, far_corner.x)), cvFloor(std::min(corner.y, far_corner.y))),
+          cv::Point(cvCeil(std::max(corner.x, far_corner.x)), cvCeil(std::max(corner.y, far_corner.y))));
       status = seams.addByArea(*reference_edges, area);
       if (!status) return Status::error("--area " + pick.text + ": " + status.message());
     } else {
@@ -209,10 +214,14 @@ Status runPath(const PathArguments& args, std::ostream& out) {
   // Correspondence and path, seam by seam.
   CorrespondenceOptions correspondence_options;
   correspondence_options.max_seeds = args.max_seeds;
-  if (args.profile == "line") correspondence_options.profile = SeamProfile::kDarkLine;
-  else if (args.profile == "bright") correspondence_options.profile = SeamProfile::kBrightLine;
-  else if (args.profile == "step") correspondence_options.profile = SeamProfile::kStep;
-  else if (args.profile != "auto") throw UsageError("--profile " + args.profile + ": use auto, line, bright or step");
+  if (args.profile == "line")
+    correspondence_options.profile = SeamProfile::kDarkLine;
+  else if (args.profile == "bright")
+    correspondence_options.profile = SeamProfile::kBrightLine;
+  else if (args.profile == "step")
+    correspondence_options.profile = SeamProfile::kStep;
+  else if (args.profile != "auto")
+    throw UsageError("--profile " + args.profile + ": use auto, line, bright or step");
   PathOptions path_options;
   path_options.points = args.points;
   if (args.handeye.empty() != args.flange.empty()) throw UsageError("--handeye and --flange go together");
@@ -255,8 +264,8 @@ Status runPath(const PathArguments& args, std::ostream& out) {
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   size_t point_count = 0;
   for (const auto& path : paths) point_count += path.points.size();
-  out << "seampilot-cli path: " << paths.size() << " seam(s), " << point_count << " points in the " << paths.front().frame
-      << " frame -> " << args.out << " (" << static_cast<int>(seconds * 1000 + 0.5) << " ms)\n";
+  out << "seampilot-cli path: " << paths.size() << " seam(s), " << point_count << " points in the "
+      << paths.front().frame << " frame -> " << args.out << " (" << static_cast<int>(seconds * 1000 + 0.5) << " ms)\n";
   for (size_t i = 0; i < paths.size(); ++i) {
     out << "  seam " << paths[i].seam_id << " " << paths[i].colour << ": " << paths[i].length_mm << " mm, reference "
         << viewRoleName(correspondences[i].reference_role) << " view, " << correspondences[i].seed_count << " seeds\n";
@@ -268,11 +277,11 @@ Status runPath(const PathArguments& args, std::ostream& out) {
 
 void addPathCommand(CLI::App& app, Action& action) {
   auto args = std::make_shared<PathArguments>();
-  CLI::App* command = app.add_subcommand(
-      "path",
-      "Seam to path: process the image(s) with the pipeline, pick seams, find their corresponding\n"
-      "edges (seed-based correspondence) and write the ordered 3D path (x y z yaw pitch roll).\n"
-      "Pixels given to --seam/--area are pixels of the input left or complex image.");
+  CLI::App* command =
+      app.add_subcommand("path",
+                         "Seam to path: process the image(s) with the pipeline, pick seams, find their corresponding\n"
+                         "edges (seed-based correspondence) and write the ordered 3D path (x y z yaw pitch roll).\n"
+                         "Pixels given to --seam/--area are pixels of the input left or complex image.");
   args->command = command;
   command->add_option("--rig", args->rig, "psvs.yml (PSVS) or a folder with intrinsics.yml + extrinsics.yml")
       ->required();
@@ -280,12 +289,18 @@ void addPathCommand(CLI::App& app, Action& action) {
   command->add_option("--left", args->left, "left image (two cameras)");
   command->add_option("--right", args->right, "right image (two cameras)");
   command->add_option("--pipeline", args->pipeline, "pipeline.yml (default: gaussian 5 + canny 40/120)");
-  command->add_option("--seam", "seed click X,Y on an edge of the seam (repeatable)")->take_all()->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-  command->add_option("--area", "edge pixels inside the rectangle X,Y,W,H (repeatable)")->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-  command->add_option("--click-radius", args->click_radius, "px around a --seam click searched for an edge")->capture_default_str();
+  command->add_option("--seam", "seed click X,Y on an edge of the seam (repeatable)")
+      ->take_all()
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  command->add_option("--area", "edge pixels inside the rectangle X,Y,W,H (repeatable)")
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  command->add_option("--click-radius", args->click_radius, "px around a --seam click searched for an edge")
+      ->capture_default_str();
   command->add_option("--max-seeds", args->max_seeds, "seeds of the correspondence, 2..100")->capture_default_str();
-  command->add_option("--points", args->points, "path points per seam, 3..1000, equally spaced in 3D")->capture_default_str();
-  command->add_option("--profile", args->profile, "seam profile for sub-pixel refinement: auto, line, bright, step")->capture_default_str();
+  command->add_option("--points", args->points, "path points per seam, 3..1000, equally spaced in 3D")
+      ->capture_default_str();
+  command->add_option("--profile", args->profile, "seam profile for sub-pixel refinement: auto, line, bright, step")
+      ->capture_default_str();
   command->add_option("--min-depth", args->min_depth, "nearest depth searched, mm")->capture_default_str();
   command->add_option("--max-depth", args->max_depth, "farthest depth searched, mm")->capture_default_str();
   command->add_option("--handeye", args->handeye, "handeye.yml (F_T_C); with --flange, points are in the world frame");

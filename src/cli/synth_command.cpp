@@ -56,7 +56,8 @@ std::string canonicalCommand(const SynthArguments& a) {
     command << " --toe-in " << number(a.toe_in_deg);
   }
   command << " --line-width " << number(a.line_width_mm) << " --texture " << number(a.texture_rms) << " --supersample "
-          << a.supersample << " --edge-refinement " << a.edge_refinement << " --noise " << number(a.noise) << " --seed " << a.seed << " --bit-depth " << a.bit_depth;
+          << a.supersample << " --edge-refinement " << a.edge_refinement << " --noise " << number(a.noise) << " --seed "
+          << a.seed << " --bit-depth " << a.bit_depth;
   return command.str();
 }
 
@@ -70,8 +71,9 @@ Status runSynth(const SynthArguments& a, std::ostream& out) {
   options.scene.shape = seamShapeFromString(a.shape).value();
   options.scene.style = seamStyleFromString(a.style).value();
   if (options.scene.style == SeamStyle::kStepEdge && options.scene.shape == SeamShape::kTJunction) {
-    throw UsageError("--style step is not available for --shape tjunction: a step edge is one polyline that crosses "
-                     "the plate or is closed");
+    throw UsageError(
+        "--style step is not available for --shape tjunction: a step edge is one polyline that crosses "
+        "the plate or is closed");
   }
   options.scene.distance_mm = a.distance_mm;
   options.scene.tilt_deg = a.tilt_deg;
@@ -99,8 +101,8 @@ Status runSynth(const SynthArguments& a, std::ostream& out) {
       << (scene.psvs ? "complex.png psvs.yml" : "left.png right.png intrinsics.yml extrinsics.yml")
       << " handeye.yml flange.yml ground_truth.yml)\n";
   out << "synth: " << a.shape << " / " << a.style << ", " << scene.ground_truth.seams.size() << " seam(s), " << points
-      << " ground-truth points, rendered in " << static_cast<int>(scene.render_seconds * 1e3 + 0.5) << " ms at S = "
-      << a.supersample << "\n";
+      << " ground-truth points, rendered in " << static_cast<int>(scene.render_seconds * 1e3 + 0.5)
+      << " ms at S = " << a.supersample << "\n";
   if (scene.points_outside_images > 0) {
     out << "synth: warning: " << scene.points_outside_images
         << " ground-truth points fall outside an image; try a larger --distance or a smaller --tilt\n";
@@ -118,25 +120,33 @@ void addSynthCommand(CLI::App& app, Action& action) {
       "Render a synthetic scene with known 3D seams: anti-aliased grey images through a PSVS (one complex "
       "image) or a two-camera rig with distortion and vergence, plus the rig files, a hand-eye, a flange pose "
       "and ground_truth.yml (the seams' 3D centrelines). See docs/synthesizer.md.");
-  command->add_option("--rig", a.rig, "psvs: 512x512 complex image (a_u = a_v = 1000 px, b = 80 mm); stereo: "
-                                      "640x512 left/right pair (f = 1000 px, b = 80 mm, k1 = -0.08, toed in)")
+  command
+      ->add_option("--rig", a.rig,
+                   "psvs: 512x512 complex image (a_u = a_v = 1000 px, b = 80 mm); stereo: "
+                   "640x512 left/right pair (f = 1000 px, b = 80 mm, k1 = -0.08, toed in)")
       ->required()
       ->check(CLI::IsMember({"psvs", "stereo"}));
-  command->add_option("--shape", a.shape,
-                      "straight (70 mm) | arc (120 deg, r 35 mm) | polyline (3 corners) | square (closed 30x30 mm) | "
-                      "tjunction (two seams) | weld (3 seams: butt, zig-zag, arc)")
+  command
+      ->add_option("--shape", a.shape,
+                   "straight (70 mm) | arc (120 deg, r 35 mm) | polyline (3 corners) | square (closed 30x30 mm) | "
+                   "tjunction (two seams) | weld (3 seams: butt, zig-zag, arc)")
       ->check(CLI::IsMember({"straight", "arc", "polyline", "square", "tjunction", "weld"}))
       ->capture_default_str();
-  command->add_option("--style", a.style,
-                      "line: dark line (1.5 mm, grey 40) on the plate; step: the seam divides brighter and darker "
-                      "plates (contrast 60; not for tjunction)")
+  command
+      ->add_option("--style", a.style,
+                   "line: dark line (1.5 mm, grey 40) on the plate; step: the seam divides brighter and darker "
+                   "plates (contrast 60; not for tjunction)")
       ->check(CLI::IsMember({"line", "step"}))
       ->capture_default_str();
-  command->add_option("--distance", a.distance_mm, "plate origin's distance along the optical axis, mm (PSVS: real "
-                                                   "camera; stereo: the rig's centre)")
+  command
+      ->add_option("--distance", a.distance_mm,
+                   "plate origin's distance along the optical axis, mm (PSVS: real "
+                   "camera; stereo: the rig's centre)")
       ->check(CLI::Range(250.0, 1000.0))
       ->capture_default_str();
-  command->add_option("--tilt", a.tilt_deg, "plate tilt, degrees")->check(CLI::Range(-60.0, 60.0))->capture_default_str();
+  command->add_option("--tilt", a.tilt_deg, "plate tilt, degrees")
+      ->check(CLI::Range(-60.0, 60.0))
+      ->capture_default_str();
   command->add_option("--tilt-axis", a.tilt_axis_deg, "direction of the tilt axis in the image plane, degrees from x")
       ->check(CLI::Range(-180.0, 180.0))
       ->capture_default_str();
@@ -161,9 +171,10 @@ void addSynthCommand(CLI::App& app, Action& action) {
   command->add_option("--supersample", a.supersample, "S: S x S samples per pixel (box-filter anti-aliasing)")
       ->check(CLI::Range(1, 16))
       ->capture_default_str();
-  command->add_option("--edge-refinement", a.edge_refinement,
-                      "k: pixels a seam or the plate outline crosses get (k S) x (k S) geometry samples (1: plain "
-                      "S x S)")
+  command
+      ->add_option("--edge-refinement", a.edge_refinement,
+                   "k: pixels a seam or the plate outline crosses get (k S) x (k S) geometry samples (1: plain "
+                   "S x S)")
       ->check(CLI::Range(1, 8))
       ->capture_default_str();
   command->add_option("--noise", a.noise, "Gaussian sensor noise sigma, grey levels")
@@ -181,9 +192,8 @@ void addSynthCommand(CLI::App& app, Action& action) {
       "  stereo: left.png right.png intrinsics.yml extrinsics.yml handeye.yml flange.yml ground_truth.yml\n"
       "Points are in the real camera's frame (PSVS) or the left camera's (stereo), mm.\n"
       "Exit codes: 0 written, 1 a file or the folder could not be written, 2 bad options.");
-  command->callback([&action, arguments] {
-    action = [arguments](std::ostream& out) { return runSynth(*arguments, out); };
-  });
+  command->callback(
+      [&action, arguments] { action = [arguments](std::ostream& out) { return runSynth(*arguments, out); }; });
 }
 
 }  // namespace seampilot::cli

@@ -30,8 +30,8 @@ Status writeFileAtomically(const std::filesystem::path& target,
     return Status::error(detail::concat(target.string(), ": folder ", directory.string(), " does not exist"));
   }
   const std::filesystem::path temporary =
-      directory / detail::concat(".", target.filename().string(), ".tmp-", ::getpid(), "-", counter++,
-                                 target.extension().string());
+      directory /
+      detail::concat(".", target.filename().string(), ".tmp-", ::getpid(), "-", counter++, target.extension().string());
   Status status;
   try {
     status = write_to(temporary);
@@ -60,7 +60,8 @@ Status writeFileAtomically(const std::filesystem::path& target,
 Status writeTextFileAtomically(const std::filesystem::path& target, const std::string& content) {
   return writeFileAtomically(target, [&](const std::filesystem::path& temporary) {
     std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out) return Status::error(detail::concat(target.string(), ": cannot open for writing: ", std::strerror(errno)));
+    if (!out)
+      return Status::error(detail::concat(target.string(), ": cannot open for writing: ", std::strerror(errno)));
     out.write(content.data(), static_cast<std::streamsize>(content.size()));
     out.close();
     if (!out) return Status::error(detail::concat(target.string(), ": write failed (disk full?)"));

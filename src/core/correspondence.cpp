@@ -8,7 +8,9 @@
 
 namespace seampilot {
 
-const char* viewRoleName(ViewRole role) { return role == ViewRole::kLeft ? "left" : "right"; }
+const char* viewRoleName(ViewRole role) {
+  return role == ViewRole::kLeft ? "left" : "right";
+}
 
 size_t SeamCorrespondence::pointCount() const {
   size_t count = 0;
@@ -71,7 +73,8 @@ Result<TriangulatedMatch> PsvsMatchGeometry::triangulate(ViewRole role, const cv
   if (!point) return point.status();
   TriangulatedMatch match{*point, 0.0};
   if (const auto back = model_.project(*point)) {
-    match.reprojection_px = std::sqrt(((back->left - pixels.left).squaredNorm() + (back->right - pixels.right).squaredNorm()) / 4);
+    match.reprojection_px =
+        std::sqrt(((back->left - pixels.left).squaredNorm() + (back->right - pixels.right).squaredNorm()) / 4);
   }
   return match;
 }
@@ -119,7 +122,8 @@ Result<TriangulatedMatch> RectifiedStereoGeometry::triangulate(ViewRole role, co
   const cv::Point2d right = role == ViewRole::kLeft ? other : reference;
   const double disparity = (left.x - cx_left_) - (right.x - cx_right_);
   if (!(disparity > 0)) {
-    return Status::error(detail::concat("disparity ", disparity, " px is not positive: point at infinity or behind the rig"));
+    return Status::error(
+        detail::concat("disparity ", disparity, " px is not positive: point at infinity or behind the rig"));
   }
   const double z = focal_ * baseline_ / disparity;
   const double y_mean = 0.5 * (left.y + right.y);
@@ -333,7 +337,8 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     return Status::error(detail::concat("max seeds = ", options.max_seeds, ": must be in 2..100"));
   }
   if (seam_pixels.empty()) return Status::error("the seam has no pixels");
-  for (const cv::Mat* image : {&images.reference_grey, &images.other_grey, &images.reference_edges, &images.other_edges}) {
+  for (const cv::Mat* image :
+       {&images.reference_grey, &images.other_grey, &images.reference_edges, &images.other_edges}) {
     if (image->empty()) return Status::error("an input image is empty");
     if (image->size() != images.reference_grey.size()) {
       return Status::error(detail::concat("image sizes differ: ", image->cols, "x", image->rows, " vs ",
@@ -383,11 +388,11 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
 
   // Other-view edges in the band the seam can map to.
   const int row_margin = 3;
-  const RowColumns other_edges = indexEdges(
-      images.other_edges, seam_rows.first_row - row_margin,
-      seam_rows.first_row + static_cast<int>(seam_rows.columns.size()) - 1 + row_margin,
-      static_cast<int>(std::floor(min_x + global_low)), static_cast<int>(std::ceil(max_x + global_high)),
-      geometry.sharedImage() ? &seam_rows : nullptr);
+  const RowColumns other_edges =
+      indexEdges(images.other_edges, seam_rows.first_row - row_margin,
+                 seam_rows.first_row + static_cast<int>(seam_rows.columns.size()) - 1 + row_margin,
+                 static_cast<int>(std::floor(min_x + global_low)), static_cast<int>(std::ceil(max_x + global_high)),
+                 geometry.sharedImage() ? &seam_rows : nullptr);
 
   // 1. Histogram of offsets (seed 000 §2.2).
   const int base = static_cast<int>(std::floor(global_low));
@@ -399,7 +404,8 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     return false;
   };
   std::vector<cv::Point> ordered_pixels;
-  for (const auto& polyline : ordered) ordered_pixels.insert(ordered_pixels.end(), polyline.pixels.begin(), polyline.pixels.end());
+  for (const auto& polyline : ordered)
+    ordered_pixels.insert(ordered_pixels.end(), polyline.pixels.begin(), polyline.pixels.end());
   for (const auto& p : ordered_pixels) {
     const auto* row = other_edges.row(p.y);
     if (!row) continue;
@@ -424,7 +430,8 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     const bool right_ok = i + 1 == smoothed.size() || smoothed[i] > smoothed[i + 1];
     if (left_ok && right_ok) peaks.push_back(static_cast<int>(i));
   }
-  std::sort(peaks.begin(), peaks.end(), [&](int a, int b) { return smoothed[static_cast<size_t>(a)] > smoothed[static_cast<size_t>(b)]; });
+  std::sort(peaks.begin(), peaks.end(),
+            [&](int a, int b) { return smoothed[static_cast<size_t>(a)] > smoothed[static_cast<size_t>(b)]; });
   std::vector<int> distinct_peaks;
   for (int peak : peaks) {
     bool near_other = false;
@@ -440,7 +447,8 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
   const int window_x0 = std::max(0, static_cast<int>(std::floor(min_x + global_low)) - 2);
   const int window_x1 = std::min(bounds.width - 1, static_cast<int>(std::ceil(max_x + global_high)) + 2);
   const int window_y0 = std::max(0, other_edges.first_row);
-  const int window_y1 = std::min(bounds.height - 1, other_edges.first_row + static_cast<int>(other_edges.columns.size()) - 1);
+  const int window_y1 =
+      std::min(bounds.height - 1, other_edges.first_row + static_cast<int>(other_edges.columns.size()) - 1);
   if (window_x1 < window_x0 || window_y1 < window_y0) return Status::error("the offset range leaves the image");
   auto is_edge = [&](int x, int y) {
     const auto* row = other_edges.row(y);
@@ -592,7 +600,8 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         if (!sample.steep || !sample.refined) continue;
         const int row = ordered[k].pixels[i].y;
         const int index = row - other_edges.first_row;
-        if (index < 0 || index >= static_cast<int>(propagated.size()) || propagated[static_cast<size_t>(index)].empty()) continue;
+        if (index < 0 || index >= static_cast<int>(propagated.size()) || propagated[static_cast<size_t>(index)].empty())
+          continue;
         // The other-view pixel attributed to this crossing (offset consistent with its own
         // propagated offset), nearest the previous measurement along the seam.
         const PropagatedPixel* best = nullptr;
@@ -688,7 +697,8 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         // beyond the last one it may only extrapolate a short way.
         const bool has_before = polyline.closed || start > 0;
         const bool has_after = polyline.closed || start < m;
-        const double allowed = (has_before && has_after) ? options.max_interpolation_gap_px : options.max_extrapolation_px;
+        const double allowed =
+            (has_before && has_after) ? options.max_interpolation_gap_px : options.max_extrapolation_px;
         if (nearest > allowed) {
           ++result.dropped_points;
           continue;

@@ -27,10 +27,10 @@ SeedEuler seedEulerFromRotation(const Eigen::Matrix3d& r) {
     angles.yaw = std::atan2(-r23, r22);
     return angles;
   }
-  angles.roll = std::atan2(r21, r11);                                                    // eq. 13
+  angles.roll = std::atan2(r21, r11);  // eq. 13
   const double c = std::cos(angles.roll), s = std::sin(angles.roll);
-  angles.pitch = std::atan2(-r31, c * r11 + s * r21);                                    // eq. 14
-  angles.yaw = std::atan2(s * r13 - c * r23, c * r22 - s * r12);                         // eq. 15
+  angles.pitch = std::atan2(-r31, c * r11 + s * r21);             // eq. 14
+  angles.yaw = std::atan2(s * r13 - c * r23, c * r22 - s * r12);  // eq. 15
   return angles;
 }
 

@@ -19,7 +19,9 @@ Result<PathFormat> pathFormatFromString(const std::string& name) {
 }
 
 namespace {
-double deg(double radians) { return radToDeg(radians); }
+double deg(double radians) {
+  return radToDeg(radians);
+}
 
 std::string fixed(double value, int decimals) {
   char buffer[64];
@@ -33,14 +35,17 @@ std::string formatPathText(const std::vector<SeamPath>& paths) {
   for (const auto& path : paths) {
     for (const auto& p : path.points) {
       out += fixed(p.position.x(), 4) + " " + fixed(p.position.y(), 4) + " " + fixed(p.position.z(), 4) + " " +
-             fixed(deg(p.angles.yaw), 4) + " " + fixed(deg(p.angles.pitch), 4) + " " + fixed(deg(p.angles.roll), 4) + "\n";
+             fixed(deg(p.angles.yaw), 4) + " " + fixed(deg(p.angles.pitch), 4) + " " + fixed(deg(p.angles.roll), 4) +
+             "\n";
     }
   }
   return out;
 }
 
 std::string formatPathCsv(const std::vector<SeamPath>& paths) {
-  std::string out = "seam,index,x_mm,y_mm,z_mm,yaw_deg,pitch_deg,roll_deg,residual_px,sigma_mm,u_ref,v_ref,u_other,v_other,interpolated\n";
+  std::string out =
+      "seam,index,x_mm,y_mm,z_mm,yaw_deg,pitch_deg,roll_deg,residual_px,sigma_mm,u_ref,v_ref,u_other,v_other,"
+      "interpolated\n";
   for (const auto& path : paths) {
     for (size_t i = 0; i < path.points.size(); ++i) {
       const auto& p = path.points[i];
@@ -85,9 +90,12 @@ std::string formatPathJson(const std::vector<SeamPath>& paths) {
 
 Status writePathFile(const std::filesystem::path& file, const std::vector<SeamPath>& paths, PathFormat format) {
   switch (format) {
-    case PathFormat::kText: return writeTextFileAtomically(file, formatPathText(paths));
-    case PathFormat::kCsv: return writeTextFileAtomically(file, formatPathCsv(paths));
-    case PathFormat::kJson: return writeTextFileAtomically(file, formatPathJson(paths));
+    case PathFormat::kText:
+      return writeTextFileAtomically(file, formatPathText(paths));
+    case PathFormat::kCsv:
+      return writeTextFileAtomically(file, formatPathCsv(paths));
+    case PathFormat::kJson:
+      return writeTextFileAtomically(file, formatPathJson(paths));
   }
   return Status::error("unknown format");
 }
@@ -136,12 +144,14 @@ cv::Mat renderPathOverlay(const cv::Mat& edges, const std::vector<SeamMatches>& 
     if (!seam.correspondence) continue;
     const cv::Scalar colour = colourFromHex(seam.colour).isOk() ? *colourFromHex(seam.colour) : cv::Scalar(0, 0, 255);
     for (const auto& p : seam.correspondence->other_pixels) {
-      if (p.inside(cv::Rect(0, 0, grey.cols, grey.rows))) grey.at<cv::Vec3b>(p) = cv::Vec3b(colour[0] * 0.6, colour[1] * 0.6, colour[2] * 0.6);
+      if (p.inside(cv::Rect(0, 0, grey.cols, grey.rows)))
+        grey.at<cv::Vec3b>(p) = cv::Vec3b(colour[0] * 0.6, colour[1] * 0.6, colour[2] * 0.6);
     }
     for (const auto& polyline : seam.correspondence->polylines) {
       for (const auto& m : polyline) {
         const cv::Point p(cvRound(m.reference.x), cvRound(m.reference.y));
-        if (p.inside(cv::Rect(0, 0, grey.cols, grey.rows))) grey.at<cv::Vec3b>(p) = cv::Vec3b(colour[0], colour[1], colour[2]);
+        if (p.inside(cv::Rect(0, 0, grey.cols, grey.rows)))
+          grey.at<cv::Vec3b>(p) = cv::Vec3b(colour[0], colour[1], colour[2]);
       }
     }
   }

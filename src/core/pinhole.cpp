@@ -18,7 +18,8 @@ Status PinholeCamera::validate() const {
   if (!std::isfinite(cy)) return bad("cy", cy, "must be finite");
   if (!std::isfinite(skew)) return bad("skew", skew, "must be finite");
   for (size_t i = 0; i < distortion.size(); ++i) {
-    if (!std::isfinite(distortion[i])) return bad("distortion[" + std::to_string(i) + "]", distortion[i], "must be finite");
+    if (!std::isfinite(distortion[i]))
+      return bad("distortion[" + std::to_string(i) + "]", distortion[i], "must be finite");
   }
   return Status::ok();
 }

@@ -94,8 +94,8 @@ Result<Eigen::Vector3d> PsvsModel::triangulateSeed(const PsvsPixelPair& pixels) 
   if (!(depth_right > 0) || !(depth_right - p.l > 0)) {
     return Status::error(detail::concat("PSVS point at z = ", z, " mm is behind a virtual camera"));
   }
-  const double x = right_offset / p.a_u * depth_right + p.b / 2;         // eq. 7
-  const double y = -(pixels.right.y() - p.v_0) / p.a_v * depth_right;    // eq. 8
+  const double x = right_offset / p.a_u * depth_right + p.b / 2;       // eq. 7
+  const double y = -(pixels.right.y() - p.v_0) / p.a_v * depth_right;  // eq. 8
   return Eigen::Vector3d(x, y, z);
 }
 

@@ -12,8 +12,8 @@ StereoRectifier::StereoRectifier(const StereoRig& rig) : rig_(rig) {
   SP_CHECK(rig.left.width > 0 && rig.left.height > 0, "the rig's image size must be known to rectify");
   rectification_ = rig.rectification ? *rig.rectification : rig.computeRectification();
   const cv::Size size(rig.left.width, rig.left.height);
-  cv::initUndistortRectifyMap(rig.left.cameraMatrixCv(), rig.left.distortionCv(), rectification_.R1,
-                              rectification_.P1, size, CV_32FC1, left_map_x_, left_map_y_);
+  cv::initUndistortRectifyMap(rig.left.cameraMatrixCv(), rig.left.distortionCv(), rectification_.R1, rectification_.P1,
+                              size, CV_32FC1, left_map_x_, left_map_y_);
   cv::initUndistortRectifyMap(rig.right.cameraMatrixCv(), rig.right.distortionCv(), rectification_.R2,
                               rectification_.P2, size, CV_32FC1, right_map_x_, right_map_y_);
 }

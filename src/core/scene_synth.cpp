@@ -19,7 +19,9 @@ namespace seampilot {
 // ---------------------------------------------------------------------------------------
 // Names
 
-std::string toString(SeamStyle style) { return style == SeamStyle::kDarkLine ? "line" : "step"; }
+std::string toString(SeamStyle style) {
+  return style == SeamStyle::kDarkLine ? "line" : "step";
+}
 
 Result<SeamStyle> seamStyleFromString(const std::string& name) {
   if (name == "line") return SeamStyle::kDarkLine;
@@ -29,12 +31,18 @@ Result<SeamStyle> seamStyleFromString(const std::string& name) {
 
 std::string toString(SeamShape shape) {
   switch (shape) {
-    case SeamShape::kStraight: return "straight";
-    case SeamShape::kArc: return "arc";
-    case SeamShape::kPolyline: return "polyline";
-    case SeamShape::kSquare: return "square";
-    case SeamShape::kTJunction: return "tjunction";
-    case SeamShape::kWeld: return "weld";
+    case SeamShape::kStraight:
+      return "straight";
+    case SeamShape::kArc:
+      return "arc";
+    case SeamShape::kPolyline:
+      return "polyline";
+    case SeamShape::kSquare:
+      return "square";
+    case SeamShape::kTJunction:
+      return "tjunction";
+    case SeamShape::kWeld:
+      return "weld";
   }
   return "?";
 }
@@ -44,17 +52,22 @@ Result<SeamShape> seamShapeFromString(const std::string& name) {
                           SeamShape::kTJunction, SeamShape::kWeld}) {
     if (toString(shape) == name) return shape;
   }
-  return Status::error("unknown seam shape '" + name + "' (expected straight, arc, polyline, square, tjunction or weld)");
+  return Status::error("unknown seam shape '" + name +
+                       "' (expected straight, arc, polyline, square, tjunction or weld)");
 }
 
-std::string toString(SynthRig rig) { return rig == SynthRig::kPsvs ? "psvs" : "stereo"; }
+std::string toString(SynthRig rig) {
+  return rig == SynthRig::kPsvs ? "psvs" : "stereo";
+}
 
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
-double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
+double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return a.x() * b.y() - a.y() * b.x();
+}
 
 bool insideRect(const Eigen::Vector2d& p, const Eigen::Vector2d& lo, const Eigen::Vector2d& hi) {
   return p.x() >= lo.x() && p.x() <= hi.x() && p.y() >= lo.y() && p.y() <= hi.y();
@@ -65,7 +78,8 @@ bool strictlyInsideRect(const Eigen::Vector2d& p, const Eigen::Vector2d& lo, con
 
 bool validColour(const std::string& colour) {
   if (colour.size() != 7 || colour[0] != '#') return false;
-  return std::all_of(colour.begin() + 1, colour.end(), [](char c) { return std::isxdigit(static_cast<unsigned char>(c)); });
+  return std::all_of(colour.begin() + 1, colour.end(),
+                     [](char c) { return std::isxdigit(static_cast<unsigned char>(c)); });
 }
 
 // Liang-Barsky: the part [t0, t1] of a + t (b - a), t in [0, 1], inside the rectangle.
@@ -150,7 +164,9 @@ bool selfIntersects(const std::vector<Eigen::Vector2d>& points, bool closed) {
   return false;
 }
 
-std::string seamName(const SceneSeam& seam) { return detail::concat("seam ", seam.id); }
+std::string seamName(const SceneSeam& seam) {
+  return detail::concat("seam ", seam.id);
+}
 
 // splitmix64: a tiny, portable generator, so that the texture of a seed is the same
 // everywhere (std distributions are implementation-defined).
@@ -187,8 +203,10 @@ Status PlateTexture::validate() const {
 }
 
 Status Scene::validate() const {
-  if (!isRotation(camera_from_plate.linear(), 1e-6)) return Status::error("camera_from_plate: rotation is not orthonormal");
-  if (!camera_from_plate.translation().allFinite()) return Status::error("camera_from_plate: translation is not finite");
+  if (!isRotation(camera_from_plate.linear(), 1e-6))
+    return Status::error("camera_from_plate: rotation is not orthonormal");
+  if (!camera_from_plate.translation().allFinite())
+    return Status::error("camera_from_plate: translation is not finite");
   if (!plate_min.allFinite() || !plate_max.allFinite() || !(plate_min.array() < plate_max.array()).all()) {
     return Status::error(detail::concat("plate rectangle (", plate_min.transpose(), ") .. (", plate_max.transpose(),
                                         ") must be finite with min < max"));
@@ -235,12 +253,14 @@ Status Scene::validate() const {
       }
     } else {
       if (!std::isfinite(seam.step_contrast) || seam.step_contrast == 0.0) {
-        return Status::error(detail::concat(name, ": step_contrast = ", seam.step_contrast, ": must be finite and != 0"));
+        return Status::error(
+            detail::concat(name, ": step_contrast = ", seam.step_contrast, ": must be finite and != 0"));
       }
       if (seam.closed) {
         for (const auto& point : seam.points) {
           if (!insideRect(point, plate_min, plate_max)) {
-            return Status::error(detail::concat(name, ": closed step point (", point.transpose(), ") is off the plate"));
+            return Status::error(
+                detail::concat(name, ": closed step point (", point.transpose(), ") is off the plate"));
           }
         }
         if (selfIntersects(seam.points, true)) return Status::error(name + ": a step edge may not cross itself");
@@ -252,8 +272,8 @@ Status Scene::validate() const {
         }
         const auto pieces = clipPolyline(seam.points, plate_min, plate_max);
         if (pieces.size() != 1) {
-          return Status::error(detail::concat(name, ": an open step edge must cross the plate in one piece (", pieces.size(),
-                                              " pieces inside the plate)"));
+          return Status::error(detail::concat(name, ": an open step edge must cross the plate in one piece (",
+                                              pieces.size(), " pieces inside the plate)"));
         }
         if (selfIntersects(pieces.front(), false)) return Status::error(name + ": a step edge may not cross itself");
       }
@@ -318,7 +338,8 @@ Status RenderOptions::validate() const {
 Status SynthesisOptions::validate() const {
   if (Status status = scene.validate(); !status) return status;
   if (Status status = render.validate(); !status) return status;
-  if (bit_depth != 8 && bit_depth != 16) return Status::error(detail::concat("bit_depth = ", bit_depth, ": must be 8 or 16"));
+  if (bit_depth != 8 && bit_depth != 16)
+    return Status::error(detail::concat("bit_depth = ", bit_depth, ": must be 8 or 16"));
   if (rig == SynthRig::kPsvs) {
     PsvsParameters psvs = makeSyntheticPsvs(0.0, 0.0);
     psvs.l = l_mm;
@@ -355,7 +376,9 @@ std::vector<Eigen::Vector2d> arcPoints(const Eigen::Vector2d& centre, double rad
   return points;
 }
 
-double degToRadLocal(double degrees) { return degrees * kPi / 180.0; }
+double degToRadLocal(double degrees) {
+  return degrees * kPi / 180.0;
+}
 
 }  // namespace
 
@@ -589,8 +612,9 @@ inline double sinTurns(double x) {
   const double folded = std::copysign(std::min(magnitude, 0.5 - magnitude), r);
   const double y = 2.0 * kPi * folded;
   const double y2 = y * y;
-  return y * (1.0 + y2 * (-1.0 / 6 + y2 * (1.0 / 120 + y2 * (-1.0 / 5040 + y2 * (1.0 / 362880 +
-                                                                                 y2 * (-1.0 / 39916800 + y2 / 6227020800.0))))));
+  return y * (1.0 + y2 * (-1.0 / 6 +
+                          y2 * (1.0 / 120 + y2 * (-1.0 / 5040 +
+                                                  y2 * (1.0 / 362880 + y2 * (-1.0 / 39916800 + y2 / 6227020800.0))))));
 }
 
 // Distance^2 from p to the segment, and the side value whose sign says which side p is on.
@@ -773,8 +797,9 @@ SceneRenderer::SceneRenderer(const Scene& scene) : compiled_(std::make_unique<Co
   }
   const double log_ratio = std::log(scene.texture.max_wavelength_mm / scene.texture.min_wavelength_mm);
   for (int k = 0; k < count; ++k) {
-    const double wavelength = scene.texture.min_wavelength_mm *
-                              std::exp(log_ratio * (wavelength_stratum[static_cast<size_t>(k)] + random.uniform()) / count);
+    const double wavelength =
+        scene.texture.min_wavelength_mm *
+        std::exp(log_ratio * (wavelength_stratum[static_cast<size_t>(k)] + random.uniform()) / count);
     const double direction = kPi * (k + random.uniform()) / count;
     const double phase = random.uniform();
     c.waves.push_back({std::cos(direction) / wavelength, std::sin(direction) / wavelength, phase});
@@ -1136,13 +1161,16 @@ GroundTruth computeGroundTruth(const Scene& scene, double spacing_mm) {
 
 Status writeGroundTruth(const std::filesystem::path& file, const GroundTruth& ground_truth) {
   return writeYamlFile(file, [&](cv::FileStorage& fs) {
-    fs << "format" << "seampilot-ground-truth";
+    fs << "format"
+       << "seampilot-ground-truth";
     fs << "version" << 1;
     fs << "frame" << ground_truth.frame;
-    fs << "units" << "mm";
+    fs << "units"
+       << "mm";
     fs << "camera_from_plate" << toCvMat(ground_truth.camera_from_plate.matrix());
     if (!ground_truth.command_line.empty()) fs << "command" << ground_truth.command_line;
-    fs << "seams" << "[";
+    fs << "seams"
+       << "[";
     for (const SeamGroundTruth& seam : ground_truth.seams) {
       cv::Mat points(static_cast<int>(seam.points.size()), 3, CV_64F);
       for (int i = 0; i < points.rows; ++i) {
@@ -1214,7 +1242,8 @@ Result<GroundTruth> readGroundTruth(const std::filesystem::path& file) {
       if (node["points"].empty()) return fail("points", "missing");
       cv::read(node["points"], points);
       if (points.empty() || points.cols != 3 || points.rows < 2 || points.channels() != 1) {
-        return fail("points", detail::concat("must be an Nx3 matrix with N >= 2 (got ", points.rows, "x", points.cols, ")"));
+        return fail("points",
+                    detail::concat("must be an Nx3 matrix with N >= 2 (got ", points.rows, "x", points.cols, ")"));
       }
       points.convertTo(points, CV_64F);
       for (int i = 0; i < points.rows; ++i) {
@@ -1227,7 +1256,8 @@ Result<GroundTruth> readGroundTruth(const std::filesystem::path& file) {
         for (const cv::FileNode& vertex : node["vertex_indices"]) {
           if (!vertex.isInt()) return fail("vertex_indices", "must be a list of integers");
           const int value = static_cast<int>(vertex);
-          if (value < 0 || value >= points.rows) return fail("vertex_indices", detail::concat(value, " is out of range"));
+          if (value < 0 || value >= points.rows)
+            return fail("vertex_indices", detail::concat(value, " is out of range"));
           seam.vertex_indices.push_back(value);
         }
       }

@@ -15,8 +15,8 @@ constexpr int kRingDy[8] = {-1, -1, 0, 1, 1, 1, 0, -1};
 constexpr int kMinSpurLength = 10;  // end branches shorter than this are skeleton or texture noise
 
 struct Raster {
-  cv::Mat1b mask;      // 255 = seam pixel, with a 1-pixel empty border
-  cv::Point origin;    // image position of mask(0, 0)
+  cv::Mat1b mask;    // 255 = seam pixel, with a 1-pixel empty border
+  cv::Point origin;  // image position of mask(0, 0)
 
   bool at(int x, int y) const { return mask(y, x) != 0; }
 };
@@ -218,7 +218,9 @@ cv::Point2d leavingDirection(const SeamGraph& graph, const SeamBranch& branch, b
   return norm > 0 ? d / norm : cv::Point2d(0, 0);
 }
 
-double squaredDistance(cv::Point2d a, cv::Point2d b) { return (a - b).dot(a - b); }
+double squaredDistance(cv::Point2d a, cv::Point2d b) {
+  return (a - b).dot(a - b);
+}
 
 }  // namespace
 
@@ -236,8 +238,9 @@ SeamGraph buildSeamGraph(const std::vector<cv::Point>& pixels) {
       const auto& to = graph.nodes[static_cast<size_t>(branch.to_node)];
       if (static_cast<int>(branch.pixels.size()) >= kMinSpurLength || from.is_end == to.is_end) continue;
       for (const cv::Point& p : branch.pixels) {
-        const bool on_junction = (!from.is_end && std::find(from.pixels.begin(), from.pixels.end(), p) != from.pixels.end()) ||
-                                 (!to.is_end && std::find(to.pixels.begin(), to.pixels.end(), p) != to.pixels.end());
+        const bool on_junction =
+            (!from.is_end && std::find(from.pixels.begin(), from.pixels.end(), p) != from.pixels.end()) ||
+            (!to.is_end && std::find(to.pixels.begin(), to.pixels.end(), p) != to.pixels.end());
         if (!on_junction) raster.mask(p.y, p.x) = 0;
       }
       pruned = true;
@@ -270,7 +273,8 @@ std::vector<OrderedPolyline> orderSeam(const std::vector<cv::Point>& pixels, con
 
   // Start node: the end point nearest the hint, else the leftmost (then topmost) end point.
   auto better_start = [&](const SeamGraphNode& a, const SeamGraphNode& b) {
-    if (options.start_hint) return squaredDistance(a.position, *options.start_hint) < squaredDistance(b.position, *options.start_hint);
+    if (options.start_hint)
+      return squaredDistance(a.position, *options.start_hint) < squaredDistance(b.position, *options.start_hint);
     return std::tie(a.position.x, a.position.y) < std::tie(b.position.x, b.position.y);
   };
   int current = -1;
@@ -299,7 +303,7 @@ std::vector<OrderedPolyline> orderSeam(const std::vector<cv::Point>& pixels, con
           if ((forward ? branch.from_node : branch.to_node) != current) continue;
           const cv::Point2d direction = leavingDirection(graph, branch, forward);
           const double score = (incoming.x == 0 && incoming.y == 0) ? std::atan2(-std::abs(direction.y), direction.x)
-                                                                     : direction.dot(incoming);
+                                                                    : direction.dot(incoming);
           if (score > best_score + 1e-12) {
             best_score = score;
             best = static_cast<int>(i);

@@ -32,9 +32,11 @@ bool sampleProfile(const cv::Mat& grey, int fixed, int centre, int half_window, 
   std::array<float, 2 * kMaxWindow + 1 + 2 * kMargin> raw{};
   const int raw_count = last - first + 1;
   if (grey.depth() == CV_8U) {
-    for (int i = 0; i < raw_count; ++i) raw[static_cast<size_t>(i)] = kAlongRow ? grey.at<uchar>(fixed, first + i) : grey.at<uchar>(first + i, fixed);
+    for (int i = 0; i < raw_count; ++i)
+      raw[static_cast<size_t>(i)] = kAlongRow ? grey.at<uchar>(fixed, first + i) : grey.at<uchar>(first + i, fixed);
   } else {
-    for (int i = 0; i < raw_count; ++i) raw[static_cast<size_t>(i)] = kAlongRow ? grey.at<float>(fixed, first + i) : grey.at<float>(first + i, fixed);
+    for (int i = 0; i < raw_count; ++i)
+      raw[static_cast<size_t>(i)] = kAlongRow ? grey.at<float>(fixed, first + i) : grey.at<float>(first + i, fixed);
   }
   profile.start = centre - half_window - 1;
   profile.count = 2 * half_window + 3;  // one extra sample each side for the gradient
@@ -65,7 +67,8 @@ std::optional<double> gradientPeak(const Profile& profile, double sign, int from
   int best = -1;
   double best_value = 0;
   for (int i = std::max(from, 2); i <= std::min(to, profile.count - 3); ++i) {
-    const double g = sign * (profile.smoothed[static_cast<size_t>(i + 1)] - profile.smoothed[static_cast<size_t>(i - 1)]);
+    const double g =
+        sign * (profile.smoothed[static_cast<size_t>(i + 1)] - profile.smoothed[static_cast<size_t>(i - 1)]);
     if (g > best_value) {
       best_value = g;
       best = i;
@@ -122,7 +125,8 @@ std::optional<double> refineProfile(const Profile& profile, int centre_index, Se
   if (*right_flank - *left_flank >= 2.0) return 0.5 * (*left_flank + *right_flank);
   // Too thin for two flanks: parabola through the extremum.
   if (extreme < 1 || extreme > profile.count - 2) return std::nullopt;
-  const double a = profile.smoothed[static_cast<size_t>(extreme - 1)], b = profile.smoothed[static_cast<size_t>(extreme)],
+  const double a = profile.smoothed[static_cast<size_t>(extreme - 1)],
+               b = profile.smoothed[static_cast<size_t>(extreme)],
                c = profile.smoothed[static_cast<size_t>(extreme + 1)];
   const double denominator = a - 2 * b + c;
   const double offset = denominator == 0 ? 0.0 : std::clamp(0.5 * (a - c) / denominator, -0.5, 0.5);
@@ -133,7 +137,8 @@ template <bool kAlongRow>
 std::optional<double> refine(const cv::Mat& grey, int fixed, double start, SeamProfile profile,
                              const SubpixelOptions& options) {
   SP_CHECK(profile != SeamProfile::kAuto, "resolve the profile before refining");
-  SP_CHECK(grey.channels() == 1 && (grey.depth() == CV_8U || grey.depth() == CV_32F), "grey must be 8U or 32F, 1 channel");
+  SP_CHECK(grey.channels() == 1 && (grey.depth() == CV_8U || grey.depth() == CV_32F),
+           "grey must be 8U or 32F, 1 channel");
   SP_CHECK(options.half_window >= 2 && options.half_window <= kMaxWindow - 2, "half_window out of range");
   const int centre = static_cast<int>(std::lround(start));
   Profile samples;
@@ -147,10 +152,14 @@ std::optional<double> refine(const cv::Mat& grey, int fixed, double start, SeamP
 
 const char* seamProfileName(SeamProfile profile) {
   switch (profile) {
-    case SeamProfile::kAuto: return "auto";
-    case SeamProfile::kDarkLine: return "dark line";
-    case SeamProfile::kBrightLine: return "bright line";
-    case SeamProfile::kStep: return "step edge";
+    case SeamProfile::kAuto:
+      return "auto";
+    case SeamProfile::kDarkLine:
+      return "dark line";
+    case SeamProfile::kBrightLine:
+      return "bright line";
+    case SeamProfile::kStep:
+      return "step edge";
   }
   return "?";
 }
@@ -175,7 +184,8 @@ SeamProfile classifySeamProfile(const cv::Mat& grey, const std::vector<cv::Point
     if (!sampleProfile<true>(grey, p.y, p.x, options.half_window, samples)) continue;
     const int n = samples.count;
     const double left = (samples.smoothed[0] + samples.smoothed[1]) / 2;
-    const double right = (samples.smoothed[static_cast<size_t>(n - 1)] + samples.smoothed[static_cast<size_t>(n - 2)]) / 2;
+    const double right =
+        (samples.smoothed[static_cast<size_t>(n - 1)] + samples.smoothed[static_cast<size_t>(n - 2)]) / 2;
     double low = samples.smoothed[0], high = samples.smoothed[0];
     for (int k = 0; k < n; ++k) {
       low = std::min<double>(low, samples.smoothed[static_cast<size_t>(k)]);

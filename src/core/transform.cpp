@@ -10,7 +10,8 @@ namespace seampilot {
 
 bool isRotation(const Eigen::Matrix3d& rotation, double tolerance) {
   if (!rotation.allFinite()) return false;
-  const double orthogonality_error = (rotation.transpose() * rotation - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  const double orthogonality_error =
+      (rotation.transpose() * rotation - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
   return orthogonality_error <= tolerance && std::abs(rotation.determinant() - 1.0) <= tolerance;
 }
 
@@ -35,7 +36,11 @@ double rotationDistance(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   return Eigen::AngleAxisd(a.transpose() * b).angle();
 }
 
-double degToRad(double degrees) { return degrees * std::numbers::pi / 180.0; }
-double radToDeg(double radians) { return radians * 180.0 / std::numbers::pi; }
+double degToRad(double degrees) {
+  return degrees * std::numbers::pi / 180.0;
+}
+double radToDeg(double radians) {
+  return radians * 180.0 / std::numbers::pi;
+}
 
 }  // namespace seampilot

@@ -13,7 +13,8 @@ Status PathOptions::validate() const {
   if (approach == ApproachMode::kWorldDirection && !world_from_flange) {
     return Status::error("a world approach direction needs the hand-eye and flange poses");
   }
-  if (!world_approach.allFinite() || world_approach.norm() < 1e-9) return Status::error("world approach direction is zero");
+  if (!world_approach.allFinite() || world_approach.norm() < 1e-9)
+    return Status::error("world approach direction is zero");
   if (!std::isfinite(work_angle_deg) || std::abs(work_angle_deg) >= 90) {
     return Status::error(detail::concat("work angle = ", work_angle_deg, " deg: must be within (-90, 90)"));
   }
@@ -83,7 +84,8 @@ Result<SeamPath> computeSeamPath(const SeamCorrespondence& correspondence, const
       // The measured pair differs from the fitted one by fit_residual_px in the other view;
       // shared by both views that is an RMS over the four coordinates of r / (2 sqrt 2).
       d.residual_px = std::hypot(triangulated->reprojection_px, point.fit_residual_px / (2 * std::sqrt(2.0)));
-      d.sigma_mm = geometry.depthSigma(correspondence.reference_role, point.reference, point.other, point.sigma_offset_px);
+      d.sigma_mm =
+          geometry.depthSigma(correspondence.reference_role, point.reference, point.other, point.sigma_offset_px);
       d.reference = point.reference;
       d.other = point.other;
       d.polyline = static_cast<int>(polyline);
@@ -93,8 +95,7 @@ Result<SeamPath> computeSeamPath(const SeamCorrespondence& correspondence, const
     }
     if (dense.size() == first) continue;
     // A closed seam: the path returns to its start.
-    const bool closed = matched.size() > 2 &&
-                        cv::norm(matched.front().reference - matched.back().reference) <= 1.5 &&
+    const bool closed = matched.size() > 2 && cv::norm(matched.front().reference - matched.back().reference) <= 1.5 &&
                         dense.size() - first > 2;
     if (closed) {
       DensePoint back = dense[first];
@@ -103,8 +104,8 @@ Result<SeamPath> computeSeamPath(const SeamCorrespondence& correspondence, const
     spans.emplace_back(first, dense.size() - 1);
   }
   if (dense.empty()) {
-    return Status::error(detail::concat("no point of the seam could be triangulated (", behind,
-                                        " behind the camera or at infinity)"));
+    return Status::error(
+        detail::concat("no point of the seam could be triangulated (", behind, " behind the camera or at infinity)"));
   }
   double arc = 0;
   for (const auto& [first, last] : spans) {
@@ -125,10 +126,9 @@ Result<SeamPath> computeSeamPath(const SeamCorrespondence& correspondence, const
       options.approach == ApproachMode::kWorldDirection
           ? Eigen::Vector3d(world_from_camera.linear().transpose() * options.world_approach.normalized())
           : Eigen::Vector3d::UnitZ();
-  const Eigen::Matrix3d torch_angles =
-      (Eigen::AngleAxisd(degToRad(options.work_angle_deg), Eigen::Vector3d::UnitX()) *
-       Eigen::AngleAxisd(degToRad(options.travel_angle_deg), Eigen::Vector3d::UnitY()))
-          .toRotationMatrix();
+  const Eigen::Matrix3d torch_angles = (Eigen::AngleAxisd(degToRad(options.work_angle_deg), Eigen::Vector3d::UnitX()) *
+                                        Eigen::AngleAxisd(degToRad(options.travel_angle_deg), Eigen::Vector3d::UnitY()))
+                                           .toRotationMatrix();
 
   // 2. N points equally spaced by arc length (span boundaries share their arc value).
   const int n = options.points;
@@ -138,11 +138,15 @@ Result<SeamPath> computeSeamPath(const SeamCorrespondence& correspondence, const
     size_t span_index = 0;
     while (span_index + 1 < spans.size() && dense[spans[span_index].second].arc < s) ++span_index;
     const auto [first, last] = spans[span_index];
-    const DensePoint at = first == last ? dense[first] : interpolate(dense, first, last, std::clamp(s, dense[first].arc, dense[last].arc));
+    const DensePoint at = first == last
+                              ? dense[first]
+                              : interpolate(dense, first, last, std::clamp(s, dense[first].arc, dense[last].arc));
     // Tangent from the points tangent_half_length_mm before and after, within the span.
     const double h = options.tangent_half_length_mm;
-    const DensePoint behind_point = first == last ? at : interpolate(dense, first, last, std::max(dense[first].arc, at.arc - h));
-    const DensePoint ahead_point = first == last ? at : interpolate(dense, first, last, std::min(dense[last].arc, at.arc + h));
+    const DensePoint behind_point =
+        first == last ? at : interpolate(dense, first, last, std::max(dense[first].arc, at.arc - h));
+    const DensePoint ahead_point =
+        first == last ? at : interpolate(dense, first, last, std::min(dense[last].arc, at.arc + h));
     Eigen::Vector3d tangent = ahead_point.position - behind_point.position;
     if (tangent.norm() < 1e-9) tangent = Eigen::Vector3d::UnitX();
     tangent.normalize();

@@ -39,7 +39,9 @@ std::vector<std::array<double, 6>> readTextPath(const std::filesystem::path& fil
   return rows;
 }
 
-std::string pipelineFile() { return (test::sourceDir() / "config/pipelines/dark_line_centre.yml").string(); }
+std::string pipelineFile() {
+  return (test::sourceDir() / "config/pipelines/dark_line_centre.yml").string();
+}
 
 class PathCli : public ::testing::Test {
  protected:
@@ -61,9 +63,17 @@ class PathCli : public ::testing::Test {
   }
 
   std::vector<std::string> baseArgs(const std::filesystem::path& out) const {
-    std::vector<std::string> args{"path", "--rig", (scene_dir_ / "psvs.yml").string(), "--complex",
-                                  (scene_dir_ / "complex.png").string(), "--pipeline", pipelineFile(),
-                                  "--points", "50", "--out", out.string()};
+    std::vector<std::string> args{"path",
+                                  "--rig",
+                                  (scene_dir_ / "psvs.yml").string(),
+                                  "--complex",
+                                  (scene_dir_ / "complex.png").string(),
+                                  "--pipeline",
+                                  pipelineFile(),
+                                  "--points",
+                                  "50",
+                                  "--out",
+                                  out.string()};
     for (const auto& click : clicks_) {
       args.push_back("--seam");
       args.push_back(click);
@@ -109,7 +119,8 @@ std::vector<SeamCheck> checkPath(const std::vector<std::array<double, 6>>& rows,
     const size_t first = std::min(nearest_index.front(), nearest_index.back());
     const size_t last = std::max(nearest_index.front(), nearest_index.back());
     for (size_t k = 1; k <= first; ++k) check.uncovered_start_mm += (seam.points[k] - seam.points[k - 1]).norm();
-    for (size_t k = last + 1; k < seam.points.size(); ++k) check.uncovered_end_mm += (seam.points[k] - seam.points[k - 1]).norm();
+    for (size_t k = last + 1; k < seam.points.size(); ++k)
+      check.uncovered_end_mm += (seam.points[k] - seam.points[k - 1]).norm();
     // Equal spacing by 3D arc length: chords equal the step except across a corner.
     std::vector<double> steps;
     std::vector<bool> spans_corner;
@@ -119,12 +130,14 @@ std::vector<SeamCheck> checkPath(const std::vector<std::array<double, 6>>& rows,
       steps.push_back(std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]));
       const auto [lo, hi] = std::minmax(nearest_index[i - 1], nearest_index[i]);
       bool corner = false;
-      for (int vertex : seam.vertex_indices) corner = corner || (vertex > static_cast<int>(lo) && vertex < static_cast<int>(hi));
+      for (int vertex : seam.vertex_indices)
+        corner = corner || (vertex > static_cast<int>(lo) && vertex < static_cast<int>(hi));
       spans_corner.push_back(corner);
     }
     const double mean = std::accumulate(steps.begin(), steps.end(), 0.0) / steps.size();
     for (size_t i = 0; i < steps.size(); ++i) {
-      if (!spans_corner[i]) check.worst_spacing_error = std::max(check.worst_spacing_error, std::abs(steps[i] - mean) / mean);
+      if (!spans_corner[i])
+        check.worst_spacing_error = std::max(check.worst_spacing_error, std::abs(steps[i] - mean) / mean);
     }
     checks.push_back(check);
   }
@@ -189,9 +202,11 @@ TEST_F(PathCli, WorldFrameWithHandEyeAndFlange) {
   EXPECT_THAT(json, HasSubstr("\"frame\": \"world\""));
   EXPECT_THAT(json, HasSubstr("\"sigma_mm\""));
   const auto camera_rows = readTextPath(camera_out);
-  const Isometry3 world_from_camera = *readFlangePose(scene_dir_ / "flange.yml") * *readHandEye(scene_dir_ / "handeye.yml");
+  const Isometry3 world_from_camera =
+      *readFlangePose(scene_dir_ / "flange.yml") * *readHandEye(scene_dir_ / "handeye.yml");
   // The first point in world coordinates is W_T_F F_T_C times the camera-frame point.
-  const Eigen::Vector3d expected = world_from_camera * Eigen::Vector3d(camera_rows[0][0], camera_rows[0][1], camera_rows[0][2]);
+  const Eigen::Vector3d expected =
+      world_from_camera * Eigen::Vector3d(camera_rows[0][0], camera_rows[0][1], camera_rows[0][2]);
   const auto x_at = json.find("\"x\": ");
   ASSERT_NE(x_at, std::string::npos);
   EXPECT_NEAR(std::stod(json.substr(x_at + 5)), expected.x(), 1e-3);

@@ -41,8 +41,8 @@ TEST(SynthCli, HelpDocumentsEveryOption) {
   const CliRun run = cli({"synth", "--help"});
   EXPECT_EQ(run.code, 0);
   for (const char* option : {"--rig", "--shape", "--style", "--distance", "--tilt", "--tilt-axis", "--spin", "--l",
-                             "--m", "--toe-in", "--line-width", "--texture", "--supersample", "--edge-refinement", "--noise", "--seed",
-                             "--bit-depth", "--out"}) {
+                             "--m", "--toe-in", "--line-width", "--texture", "--supersample", "--edge-refinement",
+                             "--noise", "--seed", "--bit-depth", "--out"}) {
     EXPECT_THAT(run.out, HasSubstr(option)) << option;
   }
   for (const char* word : {"psvs", "stereo", "tjunction", "weld", "ground_truth.yml", "Exit codes"}) {
@@ -79,9 +79,9 @@ TEST(SynthCli, PsvsSceneWritesItsFiles) {
 TEST(SynthCli, StereoSceneWritesItsFilesAndIsRepeatable) {
   const auto first = test::tempDir() / "a";
   const auto second = test::tempDir() / "b";
-  const std::vector<std::string> args = {"synth",  "--rig",        "stereo", "--shape", "tjunction", "--noise",
-                                         "1.5",    "--seed",       "42",     "--supersample", "2",  "--bit-depth",
-                                         "16",     "--distance",   "380"};
+  const std::vector<std::string> args = {"synth",   "--rig",       "stereo", "--shape",    "tjunction",
+                                         "--noise", "1.5",         "--seed", "42",         "--supersample",
+                                         "2",       "--bit-depth", "16",     "--distance", "380"};
   auto with_out = [&](const std::filesystem::path& out) {
     std::vector<std::string> full = args;
     full.push_back("--out");

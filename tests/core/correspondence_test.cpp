@@ -1,12 +1,12 @@
 #include "seampilot/core/correspondence.h"
-#include "seampilot/core/rectification.h"
-
-#include <opencv2/imgproc.hpp>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <opencv2/imgproc.hpp>
+
 #include "scene_fixtures.h"
+#include "seampilot/core/rectification.h"
 #include "seampilot/core/scene_synth.h"
 #include "test_support.h"
 
@@ -86,7 +86,6 @@ TEST(Correspondence, PsvsStraightDarkLineEitherCopy) {
                 r.error.count, r.error.rms, r.error.max, r.correspondence.seed_count);
   }
 }
-
 
 }  // namespace
 }  // namespace seampilot
@@ -206,8 +205,6 @@ TEST(Correspondence, DISABLED_PsvsKnownGaps) {
   expectTargets(errorsOf(runPsvs({SeamShape::kTJunction, SeamStyle::kDarkLine}, false)), "psvs tjunction");
 }
 
-
-
 TEST(Correspondence, ErrorsAreReported) {
   SynthesisOptions options;
   options.scene.shape = SeamShape::kStraight;
@@ -217,15 +214,18 @@ TEST(Correspondence, ErrorsAreReported) {
   const PsvsMatchGeometry geometry(*scene.psvs);
   CorrespondenceOptions bad;
   bad.max_seeds = 1;
-  EXPECT_THAT(correspondSeam({grey8, grey8, edges, edges}, {{10, 10}}, geometry, bad).message(), HasSubstr("max seeds"));
+  EXPECT_THAT(correspondSeam({grey8, grey8, edges, edges}, {{10, 10}}, geometry, bad).message(),
+              HasSubstr("max seeds"));
   EXPECT_THAT(correspondSeam({grey8, grey8, edges, edges}, {}, geometry).message(), HasSubstr("no pixels"));
-  EXPECT_THAT(correspondSeam({grey8, grey8, edges, edges}, {{600, 10}}, geometry).message(), HasSubstr("off the image"));
+  EXPECT_THAT(correspondSeam({grey8, grey8, edges, edges}, {{600, 10}}, geometry).message(),
+              HasSubstr("off the image"));
   cv::Mat small = grey8(cv::Rect(0, 0, 100, 100)).clone();
   EXPECT_THAT(correspondSeam({grey8, small, edges, edges}, {{10, 10}}, geometry).message(), HasSubstr("sizes differ"));
   // A seam with no copy: an empty other-view edge image.
   const cv::Mat1b no_edges = cv::Mat1b::zeros(edges.size());
   const auto seam = test::componentNear(edges, {250, 250}, 300);
-  EXPECT_THAT(correspondSeam({grey8, grey8, edges, no_edges}, seam, geometry).message(), HasSubstr("no correspondence"));
+  EXPECT_THAT(correspondSeam({grey8, grey8, edges, no_edges}, seam, geometry).message(),
+              HasSubstr("no correspondence"));
   // A horizontal drawn line on a blank image: along the scanlines everywhere.
   cv::Mat1b line_edges = cv::Mat1b::zeros(edges.size());
   cv::Mat line_grey(edges.size(), CV_8U, cv::Scalar(150));

@@ -32,7 +32,8 @@ TEST(SeedEuler, MatchesTheSeedsElementaryRotations) {
 
 TEST(SeedEuler, AnglesRoundTripInsideTheirRanges) {
   for (int i = 0; i < 10000; ++i) {
-    const SeedEuler angles{uniform(-kPi + 1e-6, kPi), uniform(-kPi / 2 + 1e-3, kPi / 2 - 1e-3), uniform(-kPi + 1e-6, kPi)};
+    const SeedEuler angles{uniform(-kPi + 1e-6, kPi), uniform(-kPi / 2 + 1e-3, kPi / 2 - 1e-3),
+                           uniform(-kPi + 1e-6, kPi)};
     const SeedEuler back = seedEulerFromRotation(rotationFromSeedEuler(angles));
     ASSERT_NEAR(back.yaw, angles.yaw, 1e-9) << i;
     ASSERT_NEAR(back.pitch, angles.pitch, 1e-9) << i;
@@ -54,7 +55,8 @@ TEST(SeedEuler, RotationRoundTripNearGimbalLock) {
   for (int i = 0; i < 10000; ++i) {
     const double offset = std::pow(10.0, uniform(-12, -3)) * (i % 2 ? 1 : -1);
     const double pitch = (i % 4 < 2 ? kPi / 2 : -kPi / 2) + (i % 4 < 2 ? -std::abs(offset) : std::abs(offset));
-    const SeedEuler angles{uniform(-kPi, kPi), i % 50 == 0 ? (i % 4 < 2 ? kPi / 2 : -kPi / 2) : pitch, uniform(-kPi, kPi)};
+    const SeedEuler angles{uniform(-kPi, kPi), i % 50 == 0 ? (i % 4 < 2 ? kPi / 2 : -kPi / 2) : pitch,
+                           uniform(-kPi, kPi)};
     const Eigen::Matrix3d rotation = rotationFromSeedEuler(angles);
     const SeedEuler back = seedEulerFromRotation(rotation);
     ASSERT_TRUE(test::matricesNear(rotationFromSeedEuler(back), rotation, 1e-9)) << i << " pitch " << angles.pitch;

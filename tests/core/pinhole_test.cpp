@@ -44,8 +44,8 @@ TEST(Pinhole, ProjectAgreesWithOpenCv) {
     std::vector<cv::Point3d> cv_points;
     for (const auto& p : points) cv_points.emplace_back(p.x(), p.y(), p.z());
     std::vector<cv::Point2d> cv_pixels;
-    cv::projectPoints(cv_points, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), camera.cameraMatrixCv(),
-                      camera.distortionCv(), cv_pixels);
+    cv::projectPoints(cv_points, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), camera.cameraMatrixCv(), camera.distortionCv(),
+                      cv_pixels);
     for (size_t i = 0; i < points.size(); ++i) {
       const Eigen::Vector2d pixel = camera.project(points[i]);
       ASSERT_NEAR(pixel.x(), cv_pixels[i].x, 1e-9);
@@ -79,8 +79,8 @@ TEST(Pinhole, UnprojectMatchesOpenCvIterativeUndistortion) {
   const PinholeCamera camera = typicalCamera();
   std::vector<cv::Point2d> pixels, normalized;
   for (int i = 0; i < 200; ++i) pixels.emplace_back(test::uniform(20, 620), test::uniform(20, 460));
-  cv::undistortPoints(pixels, normalized, camera.cameraMatrixCv(), camera.distortionCv(), cv::noArray(),
-                      cv::noArray(), cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 200, 1e-15));
+  cv::undistortPoints(pixels, normalized, camera.cameraMatrixCv(), camera.distortionCv(), cv::noArray(), cv::noArray(),
+                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 200, 1e-15));
   for (size_t i = 0; i < pixels.size(); ++i) {
     const Eigen::Vector3d ray = camera.unproject({pixels[i].x, pixels[i].y});
     EXPECT_NEAR(ray.x(), normalized[i].x, 1e-7);
@@ -96,8 +96,8 @@ TEST(Pinhole, OpenCvMatricesRoundTrip) {
   EXPECT_EQ(back.distortion, camera.distortion);
   EXPECT_EQ(back.width, 640);
   // Four coefficients (k1 k2 p1 p2) and a transposed column vector are accepted.
-  const PinholeCamera four = PinholeCamera::fromOpenCv(camera.cameraMatrixCv(),
-                                                       (cv::Mat_<double>(4, 1) << 0.1, 0.2, 0.3, 0.4), {640, 480});
+  const PinholeCamera four =
+      PinholeCamera::fromOpenCv(camera.cameraMatrixCv(), (cv::Mat_<double>(4, 1) << 0.1, 0.2, 0.3, 0.4), {640, 480});
   EXPECT_EQ(four.distortion[3], 0.4);
   EXPECT_EQ(four.distortion[4], 0.0);
 }

@@ -1,9 +1,9 @@
 #include "seampilot/core/psvs.h"
 
-#include <Eigen/Geometry>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
 
 #include "seampilot/core/pinhole.h"
 #include "test_support.h"

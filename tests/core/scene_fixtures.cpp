@@ -21,13 +21,16 @@ cv::Mat1b edgesForStyle(const cv::Mat& grey8, SeamStyle style) {
 }
 
 std::vector<Eigen::Vector3d> plateOutline(const Scene& scene, double spacing_mm) {
-  const Eigen::Vector2d corners[4] = {scene.plate_min, {scene.plate_max.x(), scene.plate_min.y()}, scene.plate_max,
+  const Eigen::Vector2d corners[4] = {scene.plate_min,
+                                      {scene.plate_max.x(), scene.plate_min.y()},
+                                      scene.plate_max,
                                       {scene.plate_min.x(), scene.plate_max.y()}};
   std::vector<Eigen::Vector3d> outline;
   for (int side = 0; side < 4; ++side) {
     const Eigen::Vector2d a = corners[side], b = corners[(side + 1) % 4];
     const int steps = std::max(1, static_cast<int>(std::ceil((b - a).norm() / spacing_mm)));
-    for (int k = 0; k < steps; ++k) outline.push_back(scene.cameraPoint(a + (b - a) * (static_cast<double>(k) / steps)));
+    for (int k = 0; k < steps; ++k)
+      outline.push_back(scene.cameraPoint(a + (b - a) * (static_cast<double>(k) / steps)));
   }
   return outline;
 }
@@ -42,8 +45,10 @@ void eraseNear(cv::Mat1b& edges, const std::vector<cv::Point2d>& outline, int ra
 std::vector<cv::Point> componentNear(const cv::Mat1b& edges, cv::Point2d pixel, int radius) {
   cv::Point best(-1, -1);
   double best_distance = std::numeric_limits<double>::infinity();
-  for (int y = std::max(0, static_cast<int>(pixel.y) - radius); y <= std::min(edges.rows - 1, static_cast<int>(pixel.y) + radius); ++y) {
-    for (int x = std::max(0, static_cast<int>(pixel.x) - radius); x <= std::min(edges.cols - 1, static_cast<int>(pixel.x) + radius); ++x) {
+  for (int y = std::max(0, static_cast<int>(pixel.y) - radius);
+       y <= std::min(edges.rows - 1, static_cast<int>(pixel.y) + radius); ++y) {
+    for (int x = std::max(0, static_cast<int>(pixel.x) - radius);
+         x <= std::min(edges.cols - 1, static_cast<int>(pixel.x) + radius); ++x) {
       if (!edges(y, x)) continue;
       const double d = std::hypot(x - pixel.x, y - pixel.y);
       if (d < best_distance) {

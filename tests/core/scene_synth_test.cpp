@@ -7,9 +7,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <filesystem>
 #include <cstdio>
 #include <ctime>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <opencv2/imgcodecs.hpp>
@@ -245,7 +245,9 @@ std::vector<size_t> exclusionIndices(const SeamGroundTruth& seam) {
 // The plate outline, densely, in the scene frame.
 std::vector<Eigen::Vector3d> plateOutline(const Scene& scene) {
   std::vector<Eigen::Vector3d> outline;
-  const Eigen::Vector2d corners[4] = {scene.plate_min, {scene.plate_max.x(), scene.plate_min.y()}, scene.plate_max,
+  const Eigen::Vector2d corners[4] = {scene.plate_min,
+                                      {scene.plate_max.x(), scene.plate_min.y()},
+                                      scene.plate_max,
                                       {scene.plate_min.x(), scene.plate_max.y()}};
   for (int side = 0; side < 4; ++side) {
     for (int i = 0; i < 2000; ++i) {
@@ -308,7 +310,8 @@ CentreStatistics measureScene(const Scene& scene, const GroundTruth& truth, cons
       CentreMeter meter(*view.image, step, step ? 4.0 : 7.0);
       for (const auto& polyline : interference) {
         // Skip this very image of this seam (it is the one measured).
-        if (polyline.size() == imaged.points.size() && (polyline.front() - imaged.points.front()).norm() < 1e-9) continue;
+        if (polyline.size() == imaged.points.size() && (polyline.front() - imaged.points.front()).norm() < 1e-9)
+          continue;
         meter.addInterference(polyline);
       }
       const CentreStatistics statistics = meter.measure(imaged);
@@ -348,7 +351,8 @@ TEST(SceneSynthSampling, RotatedGridIsStratifiedWithDistinctRowsAndColumns) {
       EXPECT_LT(o.y(), 0.5);
       xs.insert(std::lround(o.x() * 1e9));
       ys.insert(std::lround(o.y() * 1e9));
-      cells.insert(static_cast<long>(std::floor((o.x() + 0.5) * s)) * 100 + static_cast<long>(std::floor((o.y() + 0.5) * s)));
+      cells.insert(static_cast<long>(std::floor((o.x() + 0.5) * s)) * 100 +
+                   static_cast<long>(std::floor((o.y() + 0.5) * s)));
       mean += o / (s * s);
     }
     EXPECT_EQ(xs.size(), static_cast<size_t>(s * s)) << "S = " << s;
@@ -438,8 +442,8 @@ TEST(SceneSynthAccuracy, StepEdgeGradientPeakMatchesProjectionInBothRigs) {
   const PsvsParameters psvs = makeSyntheticPsvs(1.0, -1.5);
   const StereoRig rig = makeSyntheticStereoRig();
   const Isometry3 left_from_reference = stereoReferenceFromLeft(rig).inverse();
-  for (SeamShape shape : {SeamShape::kStraight, SeamShape::kArc, SeamShape::kPolyline, SeamShape::kSquare,
-                          SeamShape::kWeld}) {
+  for (SeamShape shape :
+       {SeamShape::kStraight, SeamShape::kArc, SeamShape::kPolyline, SeamShape::kSquare, SeamShape::kWeld}) {
     SCOPED_TRACE(toString(shape));
     {
       const Scene scene = makePresetScene(flatScene(shape, SeamStyle::kStepEdge, 380.0));
@@ -465,7 +469,8 @@ TEST(SceneSynthAccuracy, StepEdgeGradientPeakMatchesProjectionInBothRigs) {
         const CentreStatistics statistics = measureScene(scene, truth, {view}, {view}, true, seams);
         EXPECT_EQ(seams, static_cast<int>(truth.seams.size()));
         EXPECT_GE(statistics.measured, 80 * static_cast<int>(truth.seams.size()));
-        EXPECT_LE(statistics.max_error, 0.05) << "stereo rms " << statistics.rms_error << " over " << statistics.measured;
+        EXPECT_LE(statistics.max_error, 0.05)
+            << "stereo rms " << statistics.rms_error << " over " << statistics.measured;
         EXPECT_LE(statistics.rms_error, 0.02);
         stereo_worst.add(statistics);
       }
@@ -555,8 +560,8 @@ TEST(SceneSynthGroundTruth, PointsAreInFrontOfTheCamerasAndInsideTheImages) {
             }
             scene.ground_truth = computeGroundTruth(makePresetScene(options.scene, camera_from_reference));
             scene.points_outside_images = countPointsOutsideImages(scene);
-            SCOPED_TRACE(toString(rig) + " " + toString(shape) + " " + toString(style) + " " + std::to_string(distance) +
-                         " tilt " + std::to_string(tilt));
+            SCOPED_TRACE(toString(rig) + " " + toString(shape) + " " + toString(style) + " " +
+                         std::to_string(distance) + " tilt " + std::to_string(tilt));
             EXPECT_EQ(scene.points_outside_images, 0);
             for (const auto& seam : scene.ground_truth.seams) {
               for (const auto& point : seam.points) {
@@ -694,8 +699,9 @@ TEST(SceneSynthGroundTruth, FileRoundTripsAndNamesProblems) {
       "%YAML:1.0\n---\nformat: \"seampilot-ground-truth\"\nversion: 1\n"
       "camera_from_plate: !!opencv-matrix\n   rows: 4\n   cols: 4\n   dt: d\n"
       "   data: [ 1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1., 400., 0., 0., 0., 1. ]\n";
-  const std::string points = "      points: !!opencv-matrix\n         rows: 2\n         cols: 3\n         dt: d\n"
-                             "         data: [ 0., 0., 400., 1., 0., 400. ]\n";
+  const std::string points =
+      "      points: !!opencv-matrix\n         rows: 2\n         cols: 3\n         dt: d\n"
+      "         data: [ 0., 0., 400., 1., 0., 400. ]\n";
   expectError(header, "seams");
   expectError(header + "seams:\n   - { id: 1, style: line, width_mm: 1.5, closed: 0 }\n", "seams[0].points");
   expectError(header + "seams:\n   -\n      id: 1\n      style: curve\n      width_mm: 1.5\n      closed: 0\n" + points,

@@ -2,8 +2,8 @@
 
 #include <gtest/gtest.h>
 
-#include <opencv2/imgproc.hpp>
 #include <functional>
+#include <opencv2/imgproc.hpp>
 #include <set>
 
 namespace seampilot {
@@ -68,7 +68,8 @@ TEST(SeamGraph, PolylineWithCornersStaysOnePolylineInOrder) {
   EXPECT_GE(totalPixels(ordered), pixels.size() - 4);
   for (const cv::Point& p : pixels) {
     int nearest = 1000;
-    for (const cv::Point& q : ordered[0].pixels) nearest = std::min(nearest, std::max(std::abs(p.x - q.x), std::abs(p.y - q.y)));
+    for (const cv::Point& q : ordered[0].pixels)
+      nearest = std::min(nearest, std::max(std::abs(p.x - q.x), std::abs(p.y - q.y)));
     ASSERT_LE(nearest, 1);
   }
   expectContinuous(ordered[0]);

@@ -47,8 +47,8 @@ TEST(StereoRig, ValidatesAndNamesTheProblem) {
 
 TEST(StereoRig, ProjectionsAndRectifiedTriangulationAgree) {
   StereoRig rig = parallelRig();
-  rig.right_from_left = makeIsometry(Eigen::AngleAxisd(0.03, Eigen::Vector3d::UnitY()).toRotationMatrix(),
-                                     Eigen::Vector3d(-100, 2, 1));
+  rig.right_from_left =
+      makeIsometry(Eigen::AngleAxisd(0.03, Eigen::Vector3d::UnitY()).toRotationMatrix(), Eigen::Vector3d(-100, 2, 1));
   const StereoRectifier rectifier(rig);
   const RectifiedStereoGeometry geometry(rectifier.rectification());
   for (int i = 0; i < 100; ++i) {

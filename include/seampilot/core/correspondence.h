@@ -97,7 +97,7 @@ class RectifiedStereoGeometry final : public MatchGeometry {
 
  private:
   double focal_ = 0, cx_left_ = 0, cx_right_ = 0, cy_ = 0, baseline_ = 0;  // rectified P1, P2
-  Eigen::Matrix3d left_from_rectified_ = Eigen::Matrix3d::Identity();     // R1^T
+  Eigen::Matrix3d left_from_rectified_ = Eigen::Matrix3d::Identity();      // R1^T
   DepthRange range_;
 };
 
@@ -109,22 +109,22 @@ struct ViewImages {
 };
 
 struct CorrespondenceOptions {
-  int max_seeds = 20;                // 2..100 (seed 000 §3 step 6)
+  int max_seeds = 20;  // 2..100 (seed 000 §3 step 6)
   SeamProfile profile = SeamProfile::kAuto;
   SubpixelOptions subpixel;
-  double min_scanline_angle_deg = 20.0;  // seam directions closer to the scanline are interpolated
-  int fit_half_window = 12;          // measured points on each side used by the local fit
-  double max_extrapolation_px = 25;     // beyond the last measurement: dropped farther than this
-  double max_interpolation_gap_px = 200;  // between two measurements: dropped farther than this
-  double propagation_step_px = 1.5;  // offset change allowed between neighbouring edge pixels
+  double min_scanline_angle_deg = 20.0;    // seam directions closer to the scanline are interpolated
+  int fit_half_window = 12;                // measured points on each side used by the local fit
+  double max_extrapolation_px = 25;        // beyond the last measurement: dropped farther than this
+  double max_interpolation_gap_px = 200;   // between two measurements: dropped farther than this
+  double propagation_step_px = 1.5;        // offset change allowed between neighbouring edge pixels
   std::optional<ViewRole> reference_role;  // empty: decided by the histogram (PSVS) or Left (stereo)
   SeamOrderOptions order;
 };
 
 struct MatchedPoint {
-  cv::Point2d reference;    // sub-pixel, reference view
-  cv::Point2d other;        // sub-pixel, other view (after the local fit)
-  double offset = 0.0;      // u_other - u_ref after the fit (px)
+  cv::Point2d reference;         // sub-pixel, reference view
+  cv::Point2d other;             // sub-pixel, other view (after the local fit)
+  double offset = 0.0;           // u_other - u_ref after the fit (px)
   double measured_offset = 0.0;  // as measured (NaN when interpolated)
   bool interpolated = false;
   double fit_residual_px = 0.0;  // |measured - fitted| (RMS of the fit for interpolated points)
@@ -137,8 +137,8 @@ struct SeamCorrespondence {
   std::vector<std::vector<MatchedPoint>> polylines;  // travel order (orderSeam)
   std::vector<cv::Point> other_pixels;               // the corresponding edge, by propagation
   int seed_count = 0;
-  double seed_offset = 0.0;                          // the histogram's peak (px)
-  int dropped_points = 0;                            // too far from any measurement
+  double seed_offset = 0.0;  // the histogram's peak (px)
+  int dropped_points = 0;    // too far from any measurement
   size_t pointCount() const;
 };
 

@@ -43,7 +43,7 @@ class Status {
 template <typename T>
 class Result {
  public:
-  Result(T value) : value_(std::move(value)) {}  // NOLINT(google-explicit-constructor)
+  Result(T value) : value_(std::move(value)) {}         // NOLINT(google-explicit-constructor)
   Result(Status status) : status_(std::move(status)) {  // NOLINT(google-explicit-constructor)
     if (status_.isOk()) throwContractError(__FILE__, __LINE__, "Result built from an ok Status without a value");
   }
@@ -87,13 +87,12 @@ std::string concat(const Args&... args) {
 
 }  // namespace seampilot
 
-#define SP_CHECK(condition, ...)                                                          \
-  do {                                                                                    \
-    if (!(condition)) {                                                                   \
-      ::seampilot::throwContractError(                                                    \
-          __FILE__, __LINE__,                                                             \
-          ::seampilot::detail::concat("check failed: " #condition " ", ##__VA_ARGS__));   \
-    }                                                                                     \
+#define SP_CHECK(condition, ...)                                                                                    \
+  do {                                                                                                              \
+    if (!(condition)) {                                                                                             \
+      ::seampilot::throwContractError(__FILE__, __LINE__,                                                           \
+                                      ::seampilot::detail::concat("check failed: " #condition " ", ##__VA_ARGS__)); \
+    }                                                                                                               \
   } while (false)
 
 #define SP_CHECK_GT(a, b, ...) SP_CHECK((a) > (b), "(", (a), " vs ", (b), ") ", ##__VA_ARGS__)

@@ -36,8 +36,8 @@ struct PinholeCamera {
   // thin-prism/tilt terms must be zero) coefficients. Throws ContractError on bad shapes.
   static PinholeCamera fromOpenCv(const cv::Mat& camera_matrix, const cv::Mat& distortion_coefficients,
                                   cv::Size image_size);
-  [[nodiscard]] cv::Mat cameraMatrixCv() const;     // 3x3 CV_64F
-  [[nodiscard]] cv::Mat distortionCv() const;       // 1x5, or 1x8 when k4..k6 are used
+  [[nodiscard]] cv::Mat cameraMatrixCv() const;  // 3x3 CV_64F
+  [[nodiscard]] cv::Mat distortionCv() const;    // 1x5, or 1x8 when k4..k6 are used
 
   // Normalized image coordinates <-> distorted normalized coordinates.
   [[nodiscard]] Eigen::Vector2d distort(const Eigen::Vector2d& normalized) const;

@@ -73,7 +73,7 @@ class PsvsModel {
   // The virtual cameras as 3x4 projection matrices on OpenCV camera-frame points.
   [[nodiscard]] Eigen::Matrix<double, 3, 4> leftProjection() const;
   [[nodiscard]] Eigen::Matrix<double, 3, 4> rightProjection() const;
-  [[nodiscard]] Eigen::Vector3d leftCentre() const;   // OpenCV camera frame, mm
+  [[nodiscard]] Eigen::Vector3d leftCentre() const;  // OpenCV camera frame, mm
   [[nodiscard]] Eigen::Vector3d rightCentre() const;
 
   // Depth sigma (mm) of eq. 9 at a point for a disparity sigma in px: |dZ/dd| * sigma_d.

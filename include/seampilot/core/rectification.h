@@ -10,7 +10,7 @@ namespace seampilot {
 
 struct RectifiedPair {
   StereoRectification rectification;
-  cv::Mat left, right;  // rectified images (same type as the inputs)
+  cv::Mat left, right;                                       // rectified images (same type as the inputs)
   cv::Mat left_map_x, left_map_y, right_map_x, right_map_y;  // CV_32F remap tables
 };
 

@@ -36,7 +36,7 @@ enum class SeamStyle {
   kDarkLine,  // a dark line of width_mm centred on the polyline
   kStepEdge,  // the polyline is the boundary between a brighter and a darker plate
 };
-std::string toString(SeamStyle style);                          // "line", "step"
+std::string toString(SeamStyle style);                           // "line", "step"
 Result<SeamStyle> seamStyleFromString(const std::string& name);  // error names the value
 
 struct SceneSeam {
@@ -62,11 +62,11 @@ struct SceneSeam {
 // wavelengths log-uniform in [min, max] mm and random phases, scaled so that its RMS about
 // `mean` is `rms` grey levels. Gives dense stereo (SGBM) something to match.
 struct PlateTexture {
-  double mean = 150.0;             // grey level
-  double rms = 15.0;               // grey levels, >= 0 (0: a flat plate)
-  double min_wavelength_mm = 2.0;  // > 0
+  double mean = 150.0;              // grey level
+  double rms = 15.0;                // grey levels, >= 0 (0: a flat plate)
+  double min_wavelength_mm = 2.0;   // > 0
   double max_wavelength_mm = 10.0;  // >= min
-  int components = 8;              // 1..64
+  int components = 8;               // 1..64
   std::uint64_t seed = 1;
 
   [[nodiscard]] Status validate() const;
@@ -134,7 +134,8 @@ struct SceneParameters {
 // the camera frame the scene is expressed in: identity for a PSVS, the inverse of
 // stereoReferenceFromLeft() for two cameras. Throws ContractError when the parameters do
 // not validate.
-Scene makePresetScene(const SceneParameters& parameters, const Isometry3& camera_from_reference = Isometry3::Identity());
+Scene makePresetScene(const SceneParameters& parameters,
+                      const Isometry3& camera_from_reference = Isometry3::Identity());
 
 // ---------------------------------------------------------------------------------------
 // Synthetic rigs
@@ -286,7 +287,7 @@ struct SynthesisOptions {
   double m_mm = 0.0;
   double toe_in_deg = 1.5;  // two cameras (makeSyntheticStereoRig)
   RenderOptions render;
-  int bit_depth = 8;  // of the written PNGs: 8 or 16
+  int bit_depth = 8;         // of the written PNGs: 8 or 16
   std::string command_line;  // recorded in ground_truth.yml when not empty
 
   [[nodiscard]] Status validate() const;
@@ -295,10 +296,10 @@ struct SynthesisOptions {
 struct SynthesizedScene {
   SynthesisOptions options;
   Scene scene;
-  std::optional<PsvsParameters> psvs;   // rig kPsvs
-  std::optional<StereoRig> stereo;      // rig kStereo
-  cv::Mat complex;                      // PSVS, CV_32F
-  cv::Mat left, right;                  // two cameras, CV_32F
+  std::optional<PsvsParameters> psvs;  // rig kPsvs
+  std::optional<StereoRig> stereo;     // rig kStereo
+  cv::Mat complex;                     // PSVS, CV_32F
+  cv::Mat left, right;                 // two cameras, CV_32F
   GroundTruth ground_truth;
   Isometry3 flange_from_camera = Isometry3::Identity();
   Isometry3 world_from_flange = Isometry3::Identity();

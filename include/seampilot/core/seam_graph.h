@@ -14,15 +14,15 @@
 namespace seampilot {
 
 struct SeamGraphNode {
-  cv::Point2d position;             // centroid of the node's pixels
+  cv::Point2d position;  // centroid of the node's pixels
   std::vector<cv::Point> pixels;
-  bool is_end = false;              // false: a junction (cross point)
+  bool is_end = false;  // false: a junction (cross point)
 };
 
 struct SeamBranch {
-  int from_node = -1;               // -1 for a closed loop without nodes
+  int from_node = -1;  // -1 for a closed loop without nodes
   int to_node = -1;
-  std::vector<cv::Point> pixels;    // ordered, from from_node to to_node, node pixels included
+  std::vector<cv::Point> pixels;  // ordered, from from_node to to_node, node pixels included
 };
 
 struct SeamGraph {

@@ -12,8 +12,7 @@ using Isometry3 = Eigen::Isometry3d;
 
 // Builds an isometry from a rotation and a translation. Throws ContractError when the
 // rotation is not orthonormal with determinant +1 (within `tolerance`).
-Isometry3 makeIsometry(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation,
-                       double tolerance = 1e-6);
+Isometry3 makeIsometry(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation, double tolerance = 1e-6);
 
 // True when `rotation` is orthonormal with det +1 within `tolerance` (max abs error of
 // R^T R - I, and |det - 1|).

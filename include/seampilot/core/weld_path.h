@@ -40,22 +40,22 @@ struct PathOptions {
 };
 
 struct PathPoint {
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();  // mm, in the path's frame
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();      // mm, in the path's frame
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();  // frame_R_point
-  SeedEuler angles;             // radians (files write degrees)
-  double residual_px = 0.0;     // reprojection residual of the measured pixel pair
-  double sigma_mm = 0.0;        // depth standard deviation
-  cv::Point2d reference_pixel;  // where the point is in the reference view (sub-pixel)
+  SeedEuler angles;                                        // radians (files write degrees)
+  double residual_px = 0.0;                                // reprojection residual of the measured pixel pair
+  double sigma_mm = 0.0;                                   // depth standard deviation
+  cv::Point2d reference_pixel;                             // where the point is in the reference view (sub-pixel)
   cv::Point2d other_pixel;
-  int polyline = 0;             // which stretch of the seam (orderSeam)
-  bool interpolated = false;    // no direct match: from neighbours along the seam
+  int polyline = 0;           // which stretch of the seam (orderSeam)
+  bool interpolated = false;  // no direct match: from neighbours along the seam
 };
 
 struct SeamPath {
   int seam_id = 0;
   std::string colour = "#ff0000";
-  std::string frame;            // "world" or the camera frame's name
-  double length_mm = 0.0;       // 3D arc length of the seam
+  std::string frame;       // "world" or the camera frame's name
+  double length_mm = 0.0;  // 3D arc length of the seam
   std::vector<PathPoint> points;
   // Dense triangulated points of the correspondence (camera frame), for plots and checks.
   std::vector<Eigen::Vector3d> dense_camera_points;
