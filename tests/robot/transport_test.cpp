@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include <bit>
 #include <thread>
 
@@ -326,8 +328,15 @@ TEST(SerialPort, ParsesParityAndFlowControlNames) {
   EXPECT_FALSE(parseFlowControl("hardware"));
 }
 
-TEST(SerialPort, ListingPortsSucceeds) {
+// libserialport lists ports from sysfs; where a machine has none (a bare chroot or
+// container), listing is an error that says so, never a crash or an empty success.
+TEST(SerialPort, ListingPortsSucceedsOrSaysWhy) {
   auto ports = listSerialPorts();
+  if (!std::filesystem::exists("/sys/class/tty")) {
+    ASSERT_FALSE(ports);
+    EXPECT_NE(ports.message().find("listing serial ports failed"), std::string::npos) << ports.message();
+    return;
+  }
   ASSERT_TRUE(ports) << ports.message();
   for (const auto& port : *ports) EXPECT_FALSE(port.name.empty());
 }
