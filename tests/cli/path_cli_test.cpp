@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
+#include "cli_runner.h"
 #include "core/scene_fixtures.h"
 #include "seampilot/cli/cli.h"
 #include "seampilot/core/psvs.h"
@@ -20,15 +21,9 @@ namespace {
 
 using ::testing::HasSubstr;
 
-struct CliRun {
-  int code;
-  std::string out, err;
-};
-
-CliRun cli(std::vector<std::string> args) {
-  std::ostringstream out, err;
-  const int code = cli::run(args, out, err);
-  return {code, out.str(), err.str()};
+using test::CliRun;
+CliRun cli(const std::vector<std::string>& args) {
+  return test::runCli(args);
 }
 
 std::vector<std::array<double, 6>> readTextPath(const std::filesystem::path& file) {

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <thread>
 
+#include "cli_runner.h"
 #include "seampilot/cli/cli.h"
 #include "seampilot/robot/puma_simulator.h"
 #include "test_support.h"
@@ -18,15 +19,9 @@ namespace {
 using ::testing::HasSubstr;
 using ::testing::Not;
 
-struct CliRun {
-  int code;
-  std::string out, err;
-};
-
-CliRun cli(std::vector<std::string> args) {
-  std::ostringstream out, err;
-  const int code = cli::run(args, out, err);
-  return {code, out.str(), err.str()};
+using test::CliRun;
+CliRun cli(const std::vector<std::string>& args) {
+  return test::runCli(args);
 }
 
 std::filesystem::path writeFile(const std::string& name, const std::string& text) {

@@ -2,9 +2,8 @@
 
 #include <gtest/gtest.h>
 
-#include <filesystem>
-
 #include <bit>
+#include <filesystem>
 #include <thread>
 
 #include "seampilot/robot/mock_serial.h"
