@@ -4,7 +4,8 @@
 #include <cmath>
 #include <limits>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/ximgproc.hpp>
+
+#include "seampilot/core/pipeline.h"
 
 namespace seampilot {
 namespace {
@@ -207,14 +208,13 @@ void toImageCoordinates(SeamGraph& graph, cv::Point origin) {
 }
 
 // Direction leaving `node` along `branch` (a few pixels in, to average out the steps).
-cv::Point2d leavingDirection(const SeamGraph& graph, const SeamBranch& branch, bool from_start) {
+cv::Point2d leavingDirection(const SeamBranch& branch, bool from_start) {
   const auto& pixels = branch.pixels;
   const size_t reach = std::min<size_t>(6, pixels.size() - 1);
   const cv::Point2d a = from_start ? cv::Point2d(pixels.front()) : cv::Point2d(pixels.back());
   const cv::Point2d b = from_start ? cv::Point2d(pixels[reach]) : cv::Point2d(pixels[pixels.size() - 1 - reach]);
   cv::Point2d d = b - a;
   const double norm = std::hypot(d.x, d.y);
-  (void)graph;
   return norm > 0 ? d / norm : cv::Point2d(0, 0);
 }
 
@@ -227,7 +227,11 @@ double squaredDistance(cv::Point2d a, cv::Point2d b) {
 SeamGraph buildSeamGraph(const std::vector<cv::Point>& pixels) {
   if (pixels.empty()) return {};
   Raster raster = rasterize(pixels);
-  if (isThick(raster.mask)) cv::ximgproc::thinning(raster.mask, raster.mask, cv::ximgproc::THINNING_ZHANGSUEN);
+  if (isThick(raster.mask)) {
+    cv::Mat thinned;
+    zhangSuenThin(raster.mask, thinned);
+    raster.mask = thinned;
+  }
   SeamGraph graph = buildFromRaster(raster);
   // Prune short spurs (end node - junction) left by skeletonization, then rebuild.
   for (int round = 0; round < 3; ++round) {
@@ -301,7 +305,7 @@ std::vector<OrderedPolyline> orderSeam(const std::vector<cv::Point>& pixels, con
         const auto& branch = graph.branches[i];
         for (bool forward : {true, false}) {
           if ((forward ? branch.from_node : branch.to_node) != current) continue;
-          const cv::Point2d direction = leavingDirection(graph, branch, forward);
+          const cv::Point2d direction = leavingDirection(branch, forward);
           const double score = (incoming.x == 0 && incoming.y == 0) ? std::atan2(-std::abs(direction.y), direction.x)
                                                                     : direction.dot(incoming);
           if (score > best_score + 1e-12) {
@@ -318,7 +322,7 @@ std::vector<OrderedPolyline> orderSeam(const std::vector<cv::Point>& pixels, con
       if (!best_forward) std::reverse(stretch.begin(), stretch.end());
       const size_t skip = (!polyline.pixels.empty() && polyline.pixels.back() == stretch.front()) ? 1 : 0;
       polyline.pixels.insert(polyline.pixels.end(), stretch.begin() + static_cast<long>(skip), stretch.end());
-      const cv::Point2d arriving = leavingDirection(graph, branch, !best_forward);
+      const cv::Point2d arriving = leavingDirection(branch, !best_forward);
       incoming = -arriving;
       current = best_forward ? branch.to_node : branch.from_node;
     }
