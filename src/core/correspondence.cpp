@@ -3,6 +3,8 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <numeric>
 
@@ -172,10 +174,19 @@ RowColumns indexEdges(const cv::Mat& edges, int row_begin, int row_end, int col_
     const uchar* row = edges.ptr<uchar>(y);
     auto& out = index.columns[static_cast<size_t>(y - row_begin)];
     const std::vector<int>* excluded = exclude ? exclude->row(y) : nullptr;
-    for (int x = col_begin; x <= col_end; ++x) {
-      if (!row[x]) continue;
-      if (excluded && std::binary_search(excluded->begin(), excluded->end(), x)) continue;
-      out.push_back(x);
+    int x = col_begin;
+    while (x <= col_end) {
+      // Edge images are sparse: skip empty 8-byte words.
+      if (x + 8 <= col_end + 1) {
+        uint64_t word;
+        std::memcpy(&word, row + x, sizeof word);
+        if (word == 0) {
+          x += 8;
+          continue;
+        }
+      }
+      if (row[x] && !(excluded && std::binary_search(excluded->begin(), excluded->end(), x))) out.push_back(x);
+      ++x;
     }
   }
   return index;
@@ -236,9 +247,35 @@ struct LocalFit {
   bool ok = false;
 };
 
+// Inverse of a symmetric 3x3 matrix by its adjugate; false when (nearly) singular.
+bool invertSymmetric3(const double m[6], double inverse[6]) {
+  // m = {m00, m01, m02, m11, m12, m22}
+  const double c00 = m[3] * m[5] - m[4] * m[4];
+  const double c01 = m[2] * m[4] - m[1] * m[5];
+  const double c02 = m[1] * m[4] - m[2] * m[3];
+  const double det = m[0] * c00 + m[1] * c01 + m[2] * c02;
+  const double scale = std::abs(m[0]) * std::abs(m[3]) * std::abs(m[5]);
+  if (!(std::abs(det) > 1e-12 * scale) || !std::isfinite(det)) return false;
+  const double f = 1.0 / det;
+  inverse[0] = c00 * f;
+  inverse[1] = c01 * f;
+  inverse[2] = c02 * f;
+  inverse[3] = (m[0] * m[5] - m[2] * m[2]) * f;
+  inverse[4] = (m[1] * m[2] - m[0] * m[4]) * f;
+  inverse[5] = (m[0] * m[3] - m[1] * m[1]) * f;
+  return true;
+}
+
 // Offset at (u, v) from measured neighbours: affine in (u, v) when they spread in 2D,
-// affine along their main direction otherwise; two rounds of outlier rejection.
-LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<double>& offsets, cv::Point2d at) {
+// affine along their main direction otherwise; up to three rounds of outlier rejection.
+// Closed-form 2x2 and 3x3 algebra and no allocation: it runs once per seam pixel.
+struct FitScratch {
+  std::vector<unsigned char> inlier;
+  std::vector<double> x1, x2;  // design columns
+};
+
+LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<double>& offsets, cv::Point2d at,
+                   FitScratch& scratch) {
   LocalFit fit;
   const size_t n = positions.size();
   if (n == 0) return fit;
@@ -249,54 +286,85 @@ LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<
   cv::Point2d mean(0, 0);
   for (const auto& p : positions) mean += p;
   mean /= static_cast<double>(n);
-  Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
+  double sxx = 0, sxy = 0, syy = 0;
   for (const auto& p : positions) {
-    const Eigen::Vector2d d(p.x - mean.x, p.y - mean.y);
-    scatter += d * d.transpose();
+    const double dx = p.x - mean.x, dy = p.y - mean.y;
+    sxx += dx * dx;
+    sxy += dx * dy;
+    syy += dy * dy;
   }
-  scatter /= static_cast<double>(n);
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(scatter);
-  const bool planar = n >= 4 && eigen.eigenvalues()(0) > 0.5;  // px^2 across the main direction
-  const Eigen::Vector2d main_axis = eigen.eigenvectors().col(1);
+  sxx /= static_cast<double>(n);
+  sxy /= static_cast<double>(n);
+  syy /= static_cast<double>(n);
+  // Eigenvalues of the scatter; the main axis is the larger one's eigenvector.
+  const double half_trace = 0.5 * (sxx + syy);
+  const double root = std::hypot(0.5 * (sxx - syy), sxy);
+  const double smallest = half_trace - root, largest = half_trace + root;
+  const bool planar = n >= 4 && smallest > 0.5;  // px^2 across the main direction
+  double axis_x = 1, axis_y = 0;
+  if (std::abs(sxy) > 1e-12) {
+    axis_x = largest - syy;
+    axis_y = sxy;
+    const double norm = std::hypot(axis_x, axis_y);
+    axis_x /= norm;
+    axis_y /= norm;
+  } else if (syy > sxx) {
+    axis_x = 0;
+    axis_y = 1;
+  }
   const int parameters = planar ? 3 : 2;
-  std::vector<bool> inlier(n, true);
+  // Design rows relative to `at`: (1, du, dv) or (1, along, 0).
+  auto& inlier = scratch.inlier;
+  auto& x1 = scratch.x1;
+  auto& x2 = scratch.x2;
+  inlier.assign(n, 1);
+  x1.resize(n);
+  x2.resize(n);
+  for (size_t k = 0; k < n; ++k) {
+    const double du = positions[k].x - at.x, dv = positions[k].y - at.y;
+    x1[k] = planar ? du : axis_x * du + axis_y * dv;
+    x2[k] = planar ? dv : 0.0;
+  }
   for (int round = 0; round < 3; ++round) {
-    Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+    double normal[6] = {0, 0, 0, 0, 0, 0}, rhs[3] = {0, 0, 0};
     int used = 0;
-    auto design = [&](const cv::Point2d& p) {
-      const Eigen::Vector2d d(p.x - at.x, p.y - at.y);
-      return planar ? Eigen::Vector3d(1, d.x(), d.y()) : Eigen::Vector3d(1, main_axis.dot(d), 0);
-    };
     for (size_t k = 0; k < n; ++k) {
       if (!inlier[k]) continue;
-      const Eigen::Vector3d x = design(positions[k]);
-      normal += x * x.transpose();
-      rhs += x * offsets[k];
+      normal[1] += x1[k];
+      normal[2] += x2[k];
+      normal[3] += x1[k] * x1[k];
+      normal[4] += x1[k] * x2[k];
+      normal[5] += x2[k] * x2[k];
+      rhs[0] += offsets[k];
+      rhs[1] += x1[k] * offsets[k];
+      rhs[2] += x2[k] * offsets[k];
       ++used;
     }
+    normal[0] = used;
     if (used < parameters) return fit;
-    if (!planar) normal(2, 2) = 1.0;  // unused parameter
-    Eigen::LDLT<Eigen::Matrix3d> solver(normal);
-    if (solver.info() != Eigen::Success) return fit;
-    const Eigen::Vector3d beta = solver.solve(rhs);
+    if (!planar) normal[5] = 1.0;  // unused parameter
+    double inverse[6];
+    if (!invertSymmetric3(normal, inverse)) return fit;
+    const double beta[3] = {inverse[0] * rhs[0] + inverse[1] * rhs[1] + inverse[2] * rhs[2],
+                            inverse[1] * rhs[0] + inverse[3] * rhs[1] + inverse[4] * rhs[2],
+                            inverse[2] * rhs[0] + inverse[4] * rhs[1] + inverse[5] * rhs[2]};
     double ssr = 0;
-    std::vector<double> residuals(n);
     for (size_t k = 0; k < n; ++k) {
-      residuals[k] = offsets[k] - design(positions[k]).dot(beta);
-      if (inlier[k]) ssr += residuals[k] * residuals[k];
+      if (!inlier[k]) continue;
+      const double residual = offsets[k] - (beta[0] + x1[k] * beta[1] + x2[k] * beta[2]);
+      ssr += residual * residual;
     }
     const int dof = std::max(1, used - parameters);
     const double sigma2 = ssr / dof;
-    fit.offset = beta(0);
+    fit.offset = beta[0];
     fit.rms = std::sqrt(ssr / used);
-    const Eigen::Matrix3d covariance = solver.solve(Eigen::Matrix3d::Identity());
-    fit.sigma = std::sqrt(std::max(sigma2, 1e-4) * std::max(covariance(0, 0), 0.0));
+    fit.sigma = std::sqrt(std::max(sigma2, 1e-4) * std::max(inverse[0], 0.0));
     fit.ok = std::isfinite(fit.offset);
     const double limit = std::max(3.0 * std::sqrt(sigma2), 0.4);
     bool changed = false;
     for (size_t k = 0; k < n; ++k) {
-      const bool keep = std::abs(residuals[k]) <= limit;
+      const double residual = offsets[k] - (beta[0] + x1[k] * beta[1] + x2[k] * beta[2]);
+      const unsigned char keep = std::abs(residual) <= limit ? 1 : 0;
       if (keep != inlier[k]) changed = true;
       inlier[k] = keep;
     }
@@ -579,11 +647,22 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         break;
       }
     }
-    std::vector<std::vector<PropagatedPixel>> propagated(other_edges.columns.size());
-    for (const auto& [pixel, offset] : candidate.reached) {
-      const int index = pixel.y - other_edges.first_row;
-      if (index >= 0 && index < static_cast<int>(propagated.size())) {
-        propagated[static_cast<size_t>(index)].push_back({pixel.x, offset});
+    // The reached pixels grouped by row (one flat array, rows by their start offsets).
+    const size_t row_count = other_edges.columns.size();
+    std::vector<int> row_start(row_count + 1, 0);
+    for (const auto& reached : candidate.reached) {
+      const int index = reached.first.y - other_edges.first_row;
+      if (index >= 0 && index < static_cast<int>(row_count)) ++row_start[static_cast<size_t>(index) + 1];
+    }
+    std::partial_sum(row_start.begin(), row_start.end(), row_start.begin());
+    std::vector<PropagatedPixel> propagated(static_cast<size_t>(row_start.back()));
+    {
+      std::vector<int> fill(row_start.begin(), row_start.end() - 1);
+      for (const auto& [pixel, offset] : candidate.reached) {
+        const int index = pixel.y - other_edges.first_row;
+        if (index >= 0 && index < static_cast<int>(row_count)) {
+          propagated[static_cast<size_t>(fill[static_cast<size_t>(index)]++)] = {pixel.x, offset};
+        }
       }
     }
     for (size_t k = 0; k < ordered.size(); ++k) {
@@ -600,13 +679,15 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         if (!sample.steep || !sample.refined) continue;
         const int row = ordered[k].pixels[i].y;
         const int index = row - other_edges.first_row;
-        if (index < 0 || index >= static_cast<int>(propagated.size()) || propagated[static_cast<size_t>(index)].empty())
-          continue;
+        if (index < 0 || index >= static_cast<int>(row_count)) continue;
+        const int first = row_start[static_cast<size_t>(index)], last = row_start[static_cast<size_t>(index) + 1];
+        if (first == last) continue;
         // The other-view pixel attributed to this crossing (offset consistent with its own
         // propagated offset), nearest the previous measurement along the seam.
         const PropagatedPixel* best = nullptr;
         double best_score = std::numeric_limits<double>::infinity();
-        for (const auto& other : propagated[static_cast<size_t>(index)]) {
+        for (int j = first; j < last; ++j) {
+          const PropagatedPixel& other = propagated[static_cast<size_t>(j)];
           const double offset = other.x - sample.position.x;
           double score = std::abs(offset - other.offset);
           if (std::isfinite(previous_offset)) score += 0.25 * std::abs(offset - previous_offset);
@@ -619,8 +700,13 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         double other_row = geometry.otherRow(m.role, sample.position, best->x);
         auto u_other = refineAtRow(images.other_grey, other_row, best->x, profile, options.subpixel);
         if (u_other) {
-          other_row = geometry.otherRow(m.role, sample.position, *u_other);
-          u_other = refineAtRow(images.other_grey, other_row, *u_other, profile, options.subpixel);
+          // The other view's row depends on the match when the PSVS has refraction terms:
+          // measure again on the corrected row (nothing to redo when it did not move).
+          const double corrected_row = geometry.otherRow(m.role, sample.position, *u_other);
+          if (std::abs(corrected_row - other_row) > 1e-3) {
+            other_row = corrected_row;
+            u_other = refineAtRow(images.other_grey, other_row, *u_other, profile, options.subpixel);
+          }
         }
         if (!u_other || std::abs(*u_other - best->x) > 3.0) continue;
         point.measured_offset = *u_other - sample.position.x;
@@ -667,6 +753,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     if (!measured_index.empty()) {
       std::vector<cv::Point2d> positions;
       std::vector<double> offsets;
+      FitScratch fit_scratch;
       const long period = static_cast<long>(n);
       auto index_distance = [&](size_t a, size_t b) {
         long d = std::abs(static_cast<long>(a) - static_cast<long>(b));
@@ -703,7 +790,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
           ++result.dropped_points;
           continue;
         }
-        const LocalFit fit = fitOffset(positions, offsets, points[i].reference);
+        const LocalFit fit = fitOffset(positions, offsets, points[i].reference, fit_scratch);
         if (!fit.ok) {
           ++result.dropped_points;
           continue;

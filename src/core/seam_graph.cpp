@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <opencv2/imgproc.hpp>
 
@@ -73,35 +75,61 @@ SeamGraph buildFromRaster(const Raster& raster) {
   SeamGraph graph;
   const cv::Mat1b& mask = raster.mask;
   cv::Mat1i node_of(mask.size(), -1);
-  cv::Mat1b junction = cv::Mat1b::zeros(mask.size());
+
+  // The set pixels in raster order (the order fixes node and branch numbering); the
+  // loops below visit only them, not the whole bounding box.
+  std::vector<cv::Point> set_pixels;
+  for (int y = 1; y + 1 < mask.rows; ++y) {
+    const uchar* row = mask.ptr<uchar>(y);
+    int x = 1;
+    while (x + 1 < mask.cols) {
+      if (x + 8 < mask.cols) {
+        uint64_t word;
+        std::memcpy(&word, row + x, sizeof word);
+        if (word == 0) {
+          x += 8;
+          continue;
+        }
+      }
+      if (row[x]) set_pixels.emplace_back(x, y);
+      ++x;
+    }
+  }
 
   // 1. Classify pixels; end points become nodes, junction pixels are clustered below.
-  for (int y = 1; y + 1 < mask.rows; ++y) {
-    for (int x = 1; x + 1 < mask.cols; ++x) {
-      if (!raster.at(x, y)) continue;
-      const int neighbours = neighbourCount(raster, x, y);
-      const int crossings = crossingNumber(raster, x, y);
-      if (neighbours == 0 || crossings == 1) {
-        node_of(y, x) = static_cast<int>(graph.nodes.size());
-        graph.nodes.push_back({cv::Point2d(x, y), {cv::Point(x, y)}, true});
-      } else if (crossings >= 3) {
-        junction(y, x) = 255;
-      }
+  constexpr int kJunction = -2;
+  std::vector<cv::Point> junction_pixels;
+  for (const cv::Point& p : set_pixels) {
+    const int neighbours = neighbourCount(raster, p.x, p.y);
+    const int crossings = crossingNumber(raster, p.x, p.y);
+    if (neighbours == 0 || crossings == 1) {
+      node_of(p.y, p.x) = static_cast<int>(graph.nodes.size());
+      graph.nodes.push_back({cv::Point2d(p), {p}, true});
+    } else if (crossings >= 3) {
+      node_of(p.y, p.x) = kJunction;
+      junction_pixels.push_back(p);
     }
   }
-  cv::Mat1i labels;
-  const int junction_count = cv::connectedComponents(junction, labels, 8, CV_32S);
-  const int first_junction = static_cast<int>(graph.nodes.size());
-  for (int label = 1; label < junction_count; ++label) graph.nodes.push_back({{0, 0}, {}, false});
-  for (int y = 0; y < mask.rows; ++y) {
-    for (int x = 0; x < mask.cols; ++x) {
-      if (labels(y, x) > 0) {
-        const int node = first_junction + labels(y, x) - 1;
+  // 8-connected clusters of junction pixels, numbered in raster order of their first pixel.
+  std::vector<cv::Point> stack;
+  for (const cv::Point& seed : junction_pixels) {
+    if (node_of(seed.y, seed.x) != kJunction) continue;
+    const int node = static_cast<int>(graph.nodes.size());
+    graph.nodes.push_back({{0, 0}, {}, false});
+    node_of(seed.y, seed.x) = node;
+    stack.assign(1, seed);
+    while (!stack.empty()) {
+      const cv::Point p = stack.back();
+      stack.pop_back();
+      for (int k = 0; k < 8; ++k) {
+        const int x = p.x + kRingDx[k], y = p.y + kRingDy[k];
+        if (node_of(y, x) != kJunction) continue;
         node_of(y, x) = node;
-        graph.nodes[static_cast<size_t>(node)].pixels.emplace_back(x, y);
+        stack.emplace_back(x, y);
       }
     }
   }
+  for (const cv::Point& p : junction_pixels) graph.nodes[static_cast<size_t>(node_of(p.y, p.x))].pixels.push_back(p);
   for (auto& node : graph.nodes) {
     cv::Point2d sum(0, 0);
     for (const cv::Point& p : node.pixels) sum += cv::Point2d(p);
@@ -171,28 +199,26 @@ SeamGraph buildFromRaster(const Raster& raster) {
   }
 
   // 3. What is left are loops without any node.
-  for (int y = 1; y + 1 < mask.rows; ++y) {
-    for (int x = 1; x + 1 < mask.cols; ++x) {
-      if (!raster.at(x, y) || visited(y, x) || node_of(y, x) >= 0) continue;
-      SeamBranch loop{-1, -1, {cv::Point(x, y)}};
-      visited(y, x) = 255;
-      cv::Point current(x, y);
-      while (true) {
-        const int n = orderedNeighbours(raster, current.x, current.y, neighbours);
-        cv::Point next(-1, -1);
-        for (int k = 0; k < n; ++k) {
-          if (!visited(neighbours[k].y, neighbours[k].x)) {
-            next = neighbours[k];
-            break;
-          }
+  for (const cv::Point& start : set_pixels) {
+    if (visited(start.y, start.x) || node_of(start.y, start.x) >= 0) continue;
+    SeamBranch loop{-1, -1, {start}};
+    visited(start.y, start.x) = 255;
+    cv::Point current = start;
+    while (true) {
+      const int n = orderedNeighbours(raster, current.x, current.y, neighbours);
+      cv::Point next(-1, -1);
+      for (int k = 0; k < n; ++k) {
+        if (!visited(neighbours[k].y, neighbours[k].x)) {
+          next = neighbours[k];
+          break;
         }
-        if (next.x < 0) break;
-        visited(next.y, next.x) = 255;
-        loop.pixels.push_back(next);
-        current = next;
       }
-      graph.branches.push_back(std::move(loop));
+      if (next.x < 0) break;
+      visited(next.y, next.x) = 255;
+      loop.pixels.push_back(next);
+      current = next;
     }
+    graph.branches.push_back(std::move(loop));
   }
   return graph;
 }
