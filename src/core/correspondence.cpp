@@ -803,6 +803,13 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         point.other = {other_u, geometry.otherRow(role, point.reference, other_u)};
         point.confidence = (measured[i] ? 1.0 : 0.6) * std::exp(-point.fit_residual_px / 0.5) *
                            std::exp(-std::max(0.0, static_cast<double>(nearest) - 1.0) / options.max_extrapolation_px);
+        // A fitted offset outside the rig's range is a point outside the depth range: not
+        // this seam's copy (or a fit gone astray). Counted, never output.
+        const auto range = geometry.offsetRange(role, point.reference);
+        if (point.offset < range.first - kOffsetRangeTolerancePx || point.offset > range.second + kOffsetRangeTolerancePx) {
+          ++result.out_of_range_points;
+          continue;
+        }
         kept.push_back(point);
       }
     } else {
@@ -814,6 +821,25 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     return Status::error(
         "the seam runs along the scanlines everywhere (or its copy was not found): no unique correspondence");
   }
+  // Too few direct matches: what the fit would output is extrapolation, not measurement.
+  size_t steep_samples = 0;
+  for (const auto& samples : reference)
+    for (const auto& sample : samples) steep_samples += sample.steep && sample.refined ? 1 : 0;
+  const size_t required = std::max<size_t>(
+      kMinMeasuredPoints, static_cast<size_t>(std::ceil(kMinMeasuredShare * static_cast<double>(steep_samples))));
+  if (measured_total < required) {
+    return Status::error(detail::concat("no reliable correspondence: only ", measured_total, " of the seam's ",
+                                        steep_samples, " measurable points matched the other view (need ", required,
+                                        "); is the seam's copy inside the depth range ", geometry.depthRange().min_mm,
+                                        "..", geometry.depthRange().max_mm, " mm?"));
+  }
+  const size_t considered = result.pointCount() + static_cast<size_t>(result.out_of_range_points);
+  if (considered > 0 && result.out_of_range_points > kMaxOutOfRangeShare * static_cast<double>(considered)) {
+    return Status::error(detail::concat("no correspondence within the depth range ", geometry.depthRange().min_mm, "..", geometry.depthRange().max_mm, " mm",
+                                        ": ", result.out_of_range_points, " of ", considered,
+                                        " points of the best match fall outside it (check the rig and --min-depth/--max-depth)"));
+  }
+  if (result.pointCount() == 0) return Status::error("no point of the seam could be matched");
   return result;
 }
 

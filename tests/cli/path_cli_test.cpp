@@ -259,6 +259,9 @@ TEST_F(PathCli, FailuresExitWithAMessageAndWriteNothing) {
     pipeline << "steps:\n  - { op: threshold, T: 255, invert: 0 }\n";
   }
   expect_failure(with({{"--pipeline", (test::tempDir() / "nothing.yml").string()}}), 1, "no edge pixel");
+  // A depth range that leaves out the seam's copy (the plate is 350-450 mm away): the best
+  // match left is some other edge, and it must be refused, not written as a path.
+  expect_failure(with({{"--min-depth", "800"}}), 1, "no correspondence within the depth range 800..3000 mm");
   // An unwritable output folder.
   const CliRun run = cli(with({{"--out", "/proc/seampilot/path.txt"}}));
   EXPECT_EQ(run.code, 1);

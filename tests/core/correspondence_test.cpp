@@ -239,5 +239,51 @@ TEST(Correspondence, ErrorsAreReported) {
               HasSubstr("along the scanlines"));
 }
 
+// With a depth range that leaves out the seam's copy, what is left to match is other
+// edges: the result must be a refusal that names the range, never a path.
+TEST(Correspondence, CopyOutsideTheDepthRangeIsRefused) {
+  SynthesisOptions options;
+  options.scene.shape = SeamShape::kWeld;
+  const SynthesizedScene scene = synthesize(options);
+  const cv::Mat grey8 = toGrey8(scene.complex);
+  const cv::Mat1b edges = test::edgesForStyle(grey8, SeamStyle::kDarkLine);
+  const PsvsMatchGeometry in_range(*scene.psvs, {300, 500});
+  const PsvsMatchGeometry too_far(*scene.psvs, {800, 3000});
+  for (const auto& truth : scene.ground_truth.seams) {
+    const auto pixels = in_range.model().project(truth.points[truth.points.size() / 2]);
+    const auto seam = test::componentNear(edges, {pixels->right.x(), pixels->right.y()});
+    ASSERT_GT(seam.size(), 20u);
+    const auto good = correspondSeam({grey8, grey8, edges, edges}, seam, in_range);
+    ASSERT_TRUE(good) << good.message();
+    EXPECT_EQ(good->out_of_range_points, 0);
+    const auto refused = correspondSeam({grey8, grey8, edges, edges}, seam, too_far);
+    ASSERT_FALSE(refused) << "seam " << truth.id << ": a match outside the depth range was accepted";
+    EXPECT_THAT(refused.message(), HasSubstr("800..3000 mm")) << refused.message();
+  }
+}
+
+// One stray pixel pair at the histogram's peak: the fit would extrapolate a path from a
+// single measurement; it is refused instead.
+TEST(Correspondence, TooFewDirectMatchesAreRefused) {
+  cv::Mat1b reference_edges = cv::Mat1b::zeros(300, 400), other_edges = cv::Mat1b::zeros(300, 400);
+  cv::Mat grey(300, 400, CV_8U, cv::Scalar(200));
+  // A vertical dark line in the left view; in the right view only a 2-pixel stub of it.
+  cv::line(reference_edges, {300, 50}, {300, 250}, 255);
+  cv::line(grey, {300, 50}, {300, 250}, 40, 2);
+  cv::line(other_edges, {250, 150}, {250, 151}, 255);
+  cv::Mat other_grey(300, 400, CV_8U, cv::Scalar(200));
+  cv::line(other_grey, {250, 150}, {250, 151}, 40, 2);
+  std::vector<cv::Point> seam;
+  for (int y = 50; y <= 250; ++y) seam.emplace_back(300, y);
+  StereoRectification rectification;
+  rectification.P1 = (cv::Mat_<double>(3, 4) << 1000, 0, 200, 0, 0, 1000, 150, 0, 0, 0, 1, 0);
+  rectification.P2 = (cv::Mat_<double>(3, 4) << 1000, 0, 200, -80000, 0, 1000, 150, 0, 0, 0, 1, 0);
+  rectification.R1 = cv::Mat::eye(3, 3, CV_64F);
+  const RectifiedStereoGeometry geometry(rectification);
+  const auto result = correspondSeam({grey, other_grey, reference_edges, other_edges}, seam, geometry);
+  ASSERT_FALSE(result);
+  EXPECT_THAT(result.message(), HasSubstr("no reliable correspondence")) << result.message();
+}
+
 }  // namespace
 }  // namespace seampilot

@@ -62,6 +62,8 @@ class MatchGeometry {
   // Depth standard deviation (mm) for a disparity standard deviation (px).
   [[nodiscard]] virtual double depthSigma(ViewRole role, const cv::Point2d& reference, const cv::Point2d& other,
                                           double sigma_disparity_px) const = 0;
+  // The depths the offset ranges were computed for.
+  [[nodiscard]] virtual DepthRange depthRange() const = 0;
 };
 
 class PsvsMatchGeometry final : public MatchGeometry {
@@ -74,6 +76,7 @@ class PsvsMatchGeometry final : public MatchGeometry {
                                         const cv::Point2d& other) const override;
   double depthSigma(ViewRole role, const cv::Point2d& reference, const cv::Point2d& other,
                     double sigma_disparity_px) const override;
+  DepthRange depthRange() const override { return range_; }
   const PsvsModel& model() const { return model_; }
 
  private:
@@ -94,6 +97,7 @@ class RectifiedStereoGeometry final : public MatchGeometry {
                                         const cv::Point2d& other) const override;
   double depthSigma(ViewRole role, const cv::Point2d& reference, const cv::Point2d& other,
                     double sigma_disparity_px) const override;
+  DepthRange depthRange() const override { return range_; }
 
  private:
   double focal_ = 0, cx_left_ = 0, cx_right_ = 0, cy_ = 0, baseline_ = 0;  // rectified P1, P2
@@ -139,12 +143,21 @@ struct SeamCorrespondence {
   int seed_count = 0;
   double seed_offset = 0.0;  // the histogram's peak (px)
   int dropped_points = 0;    // too far from any measurement
+  int out_of_range_points = 0;  // fitted offset outside the rig's depth range (not output)
   size_t pointCount() const;
 };
 
 // Errors (Status): empty seam, seam off the image, images of different sizes, no edge in
 // the other view within the offset range, no seed, a seam lying along the scanlines
-// everywhere (no unique match anywhere), max_seeds out of 2..100.
+// everywhere (no unique match anywhere), max_seeds out of 2..100, fewer direct matches
+// than kMinMeasuredShare of the seam's measurable (steep) points or kMinMeasuredPoints,
+// and a best match whose
+// points fall outside the depth range for more than kMaxOutOfRangeShare of the seam (the
+// seam's copy is not in the range: some other edge was followed).
+inline constexpr double kMaxOutOfRangeShare = 0.1;
+inline constexpr double kMinMeasuredShare = 0.3;
+inline constexpr size_t kMinMeasuredPoints = 3;
+inline constexpr double kOffsetRangeTolerancePx = 1.0;
 Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::vector<cv::Point>& seam_pixels,
                                           const MatchGeometry& geometry, const CorrespondenceOptions& options = {});
 
