@@ -1,21 +1,16 @@
-// seampilot-cli path: images -> pipeline -> picked seams -> correspondence -> weld path.
+// seampilot-cli path: images -> pipeline -> picked seams -> correspondence -> weld path, through
+// the workflow the GUI runs too (core/workflow.h).
 #include <chrono>
 #include <filesystem>
+#include <map>
 #include <memory>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 #include <ostream>
 #include <sstream>
 
 #include "commands.h"
 #include "seampilot/core/atomic_file.h"
-#include "seampilot/core/correspondence.h"
 #include "seampilot/core/path_io.h"
-#include "seampilot/core/pipeline.h"
-#include "seampilot/core/rectification.h"
-#include "seampilot/core/rig_io.h"
-#include "seampilot/core/seams.h"
-#include "seampilot/core/weld_path.h"
+#include "seampilot/core/workflow.h"
 
 namespace seampilot::cli {
 namespace {
@@ -49,46 +44,6 @@ std::vector<double> parseNumbers(const std::string& text, size_t count, const st
   return values;
 }
 
-Result<cv::Mat> readImage(const std::string& file, const char* what) {
-  if (!std::filesystem::exists(file)) return Status::error(detail::concat(what, " image ", file, ": no such file"));
-  cv::Mat image;
-  try {
-    image = cv::imread(file, cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& error) {
-    return Status::error(detail::concat(what, " image ", file, ": ", error.what()));
-  }
-  if (image.empty()) return Status::error(detail::concat(what, " image ", file, ": not a readable image"));
-  auto prepared = Pipeline::prepareInput(image);
-  if (!prepared) return Status::error(detail::concat(what, " image ", file, ": ", prepared.message()));
-  return *prepared;
-}
-
-cv::Mat greyOf(const cv::Mat& image) {
-  if (image.channels() == 1) return image;
-  cv::Mat grey;
-  cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-  return grey;
-}
-
-Result<Pipeline> pipelineFrom(const std::string& file) {
-  if (!file.empty()) return Pipeline::load(file);
-  // Without --pipeline: light smoothing and Canny, as config/pipelines/default.yml.
-  std::vector<PipelineStep> steps(2);
-  steps[0].op = "gaussian";
-  steps[0].params = {{"ksize", 5}, {"sigma", 1.2}};
-  steps[1].op = "canny";
-  steps[1].params = {{"low", 40}, {"high", 120}};
-  return Pipeline(steps);
-}
-
-Result<cv::Mat> edgesOf(const Pipeline& pipeline, const cv::Mat& image, const char* what) {
-  auto outputs = pipeline.run(image);
-  if (!outputs) return Status::error(detail::concat("pipeline on the ", what, " image: ", outputs.message()));
-  cv::Mat edges = outputs->back();
-  if (edges.channels() != 1) cv::cvtColor(edges, edges, cv::COLOR_BGR2GRAY);
-  return edges;
-}
-
 Status runPath(const PathArguments& args, std::ostream& out) {
   const auto started = std::chrono::steady_clock::now();
   const bool psvs = !args.complex.empty();
@@ -105,9 +60,8 @@ Status runPath(const PathArguments& args, std::ostream& out) {
 
   // Picks, in the order given on the command line.
   struct Pick {
-    bool area;
-    std::vector<double> values;
-    std::string text;
+    SeamPick pick;
+    std::string option, text;
   };
   std::vector<Pick> picks;
   std::map<std::string, size_t> used_by_option;
@@ -116,147 +70,67 @@ Status runPath(const PathArguments& args, std::ostream& out) {
     if (name != "--seam" && name != "--area") continue;
     const size_t index = used_by_option[name]++;
     const std::string text = option->results().at(index);
-    picks.push_back({name == "--area", parseNumbers(text, name == "--area" ? 4 : 2, name), text});
+    const bool area = name == "--area";
+    const std::vector<double> values = parseNumbers(text, area ? 4 : 2, name);
+    SeamPick pick;
+    pick.kind = area ? SeamPick::Kind::kArea : SeamPick::Kind::kSeed;
+    pick.point = {values[0], values[1]};
+    pick.click_radius = args.click_radius;
+    if (area) {
+      if (values[2] <= 0 || values[3] <= 0) throw UsageError("--area " + text + ": W and H must be > 0");
+      pick.size = {values[2], values[3]};
+    }
+    picks.push_back({pick, name, text});
   }
   if (picks.empty()) throw UsageError("pick at least one seam with --seam X,Y or --area X,Y,W,H");
 
-  // Rig and geometry.
-  std::unique_ptr<MatchGeometry> geometry;
-  std::optional<StereoRectifier> rectifier;
-  cv::Mat reference_image, other_image;
-  const DepthRange depth{args.min_depth, args.max_depth};
-  if (!(depth.min_mm > 0 && depth.max_mm > depth.min_mm)) throw UsageError("--depth-range: need 0 < MIN < MAX");
-  std::string camera_frame;
-  if (psvs) {
-    if (std::filesystem::is_directory(args.rig))
-      return Status::error("--rig " + args.rig + ": a PSVS needs a psvs.yml file, not a folder");
-    auto rig = readPsvsRig(args.rig);
-    if (!rig) return rig.status();
-    auto image = readImage(args.complex, "complex");
-    if (!image) return image.status();
-    if (image->cols != rig->image_width || image->rows != rig->image_height) {
-      return Status::error(detail::concat("complex image ", args.complex, " is ", image->cols, "x", image->rows,
-                                          " but the rig ", args.rig, " is for ", rig->image_width, "x",
-                                          rig->image_height));
-    }
-    geometry = std::make_unique<PsvsMatchGeometry>(*rig, depth);
-    reference_image = other_image = *image;
-    camera_frame = "PSVS real camera (OpenCV frame)";
-  } else {
-    if (!std::filesystem::is_directory(args.rig)) {
-      return Status::error("--rig " + args.rig + ": two cameras need a folder with intrinsics.yml and extrinsics.yml");
-    }
-    auto rig = readStereoRig(args.rig);
-    if (!rig) return rig.status();
-    auto left = readImage(args.left, "left");
-    if (!left) return left.status();
-    auto right = readImage(args.right, "right");
-    if (!right) return right.status();
-    if (left->size() != right->size()) {
-      return Status::error(detail::concat("left image ", args.left, " is ", left->cols, "x", left->rows,
-                                          " but right image ", args.right, " is ", right->cols, "x", right->rows));
-    }
-    StereoRig sized = *rig;
-    if (sized.left.width == 0) {
-      sized.left.width = sized.right.width = left->cols;
-      sized.left.height = sized.right.height = left->rows;
-    } else if (sized.left.width != left->cols || sized.left.height != left->rows) {
-      return Status::error(detail::concat("images are ", left->cols, "x", left->rows, " but the rig ", args.rig,
-                                          " is calibrated for ", sized.left.width, "x", sized.left.height));
-    }
-    rectifier.emplace(sized);
-    auto rectified = rectifier->rectify(*left, *right);
-    if (!rectified) return rectified.status();
-    geometry = std::make_unique<RectifiedStereoGeometry>(rectifier->rectification(), depth);
-    reference_image = rectified->left;
-    other_image = rectified->right;
-    camera_frame = "left camera (M1, OpenCV frame)";
-  }
-
-  // Pipeline to edges.
-  auto pipeline = pipelineFrom(args.pipeline);
-  if (!pipeline) return pipeline.status();
-  auto reference_edges = edgesOf(*pipeline, reference_image, psvs ? "complex" : "left");
-  if (!reference_edges) return reference_edges.status();
-  cv::Mat other_edges_image = *reference_edges;
-  if (!psvs) {
-    auto edges = edgesOf(*pipeline, other_image, "right");
-    if (!edges) return edges.status();
-    other_edges_image = *edges;
-  }
-  const cv::Mat reference_grey = greyOf(reference_image), other_grey = greyOf(other_image);
-
-  // Seams.
-  SeamSet seams(reference_grey.size());
-  for (const Pick& pick : picks) {
-    Status status;
-    if (pick.area) {
-      cv::Point2d corner(pick.values[0], pick.values[1]);
-      cv::Point2d far_corner(pick.values[0] + pick.values[2], pick.values[1] + pick.values[3]);
-      if (pick.values[2] <= 0 || pick.values[3] <= 0) throw UsageError("--area " + pick.text + ": W and H must be > 0");
-      if (rectifier) {
-        corner = rectifier->rectifiedFromLeft(corner);
-        far_corner = rectifier->rectifiedFromLeft(far_corner);
-      }
-      const cv::Rect area(
-          cv::Point(cvFloor(std::min(corner.x, far_corner.x)), cvFloor(std::min(corner.y, far_corner.y))),
-          cv::Point(cvCeil(std::max(corner.x, far_corner.x)), cvCeil(std::max(corner.y, far_corner.y))));
-      status = seams.addByArea(*reference_edges, area);
-      if (!status) return Status::error("--area " + pick.text + ": " + status.message());
-    } else {
-      cv::Point2d click(pick.values[0], pick.values[1]);
-      if (rectifier) click = rectifier->rectifiedFromLeft(click);
-      status = seams.addBySeed(*reference_edges, cv::Point(cvRound(click.x), cvRound(click.y)), args.click_radius);
-      if (!status) return Status::error("--seam " + pick.text + ": " + status.message());
-    }
-  }
-
-  // Correspondence and path, seam by seam.
-  CorrespondenceOptions correspondence_options;
-  correspondence_options.max_seeds = args.max_seeds;
-  if (args.profile == "line")
-    correspondence_options.profile = SeamProfile::kDarkLine;
-  else if (args.profile == "bright")
-    correspondence_options.profile = SeamProfile::kBrightLine;
-  else if (args.profile == "step")
-    correspondence_options.profile = SeamProfile::kStep;
-  else if (args.profile != "auto")
-    throw UsageError("--profile " + args.profile + ": use auto, line, bright or step");
-  PathOptions path_options;
-  path_options.points = args.points;
+  PathParameters parameters;
+  parameters.max_seeds = args.max_seeds;
+  parameters.points = args.points;
+  parameters.depth = {args.min_depth, args.max_depth};
+  if (!(parameters.depth.min_mm > 0 && parameters.depth.max_mm > parameters.depth.min_mm))
+    throw UsageError("--depth-range: need 0 < MIN < MAX");
+  auto profile = profileFromOptionName(args.profile);
+  if (!profile) throw UsageError("--profile " + args.profile + ": use auto, line, bright or step");
+  parameters.profile = *profile;
   if (args.handeye.empty() != args.flange.empty()) throw UsageError("--handeye and --flange go together");
-  if (!args.handeye.empty()) {
-    auto handeye = readHandEye(args.handeye);
-    if (!handeye) return handeye.status();
-    auto flange = readFlangePose(args.flange);
-    if (!flange) return flange.status();
-    path_options.flange_from_camera = *handeye;
-    path_options.world_from_flange = *flange;
+
+  // The workflow shared with the GUI (core/workflow.h).
+  SeamJob job;
+  JobFiles files;
+  files.mode = psvs ? CaptureMode::kPsvs : CaptureMode::kStereo;
+  files.rig = args.rig;
+  files.complex = args.complex;
+  files.left = args.left;
+  files.right = args.right;
+  files.handeye = args.handeye;
+  files.flange = args.flange;
+  if (Status s = job.loadInputs(files); !s) return s;
+  if (!args.pipeline.empty()) {
+    auto pipeline = Pipeline::load(args.pipeline);
+    if (!pipeline) return pipeline.status();
+    job.pipeline = *pipeline;
+  } else {
+    job.pipeline = SeamJob::defaultPipeline();
   }
-  const ViewImages images{reference_grey, other_grey, *reference_edges, other_edges_image};
-  std::vector<SeamCorrespondence> correspondences;
-  correspondences.reserve(seams.seams().size());
-  std::vector<SeamPath> paths;
-  for (const Seam& seam : seams.seams()) {
-    auto correspondence = correspondSeam(images, seam.pixels, *geometry, correspondence_options);
-    if (!correspondence) return Status::error(detail::concat("seam ", seam.id, ": ", correspondence.message()));
-    correspondences.push_back(std::move(*correspondence));
-    auto path = computeSeamPath(correspondences.back(), *geometry, path_options, camera_frame);
-    if (!path) return Status::error(detail::concat("seam ", seam.id, ": ", path.message()));
-    path->seam_id = seam.id;
-    path->colour = colourHex(seam.color);
-    paths.push_back(std::move(*path));
+  if (Status s = job.runPipeline(); !s) return s;
+  for (const Pick& pick : picks) {
+    if (Status s = job.addPick(pick.pick); !s) return Status::error(pick.option + " " + pick.text + ": " + s.message());
   }
+  if (Status s = job.correspond(parameters); !s) return s;
+  if (Status s = job.computePaths(parameters); !s) return s;
+  const std::vector<SeamPath>& paths = job.paths();
+  const std::vector<SeamCorrespondence>& correspondences = job.correspondences();
 
   // Outputs, only now that everything worked; each atomically.
   if (Status s = writePathFile(args.out, paths, *format); !s) return s;
-  std::vector<SeamMatches> matches;
-  for (size_t i = 0; i < paths.size(); ++i) matches.push_back({paths[i].seam_id, paths[i].colour, &correspondences[i]});
+  const std::vector<SeamMatches> matches = job.matches();
   if (!args.correspondence.empty()) {
     if (Status s = writeTextFileAtomically(args.correspondence, formatCorrespondence(matches)); !s) return s;
   }
   if (!args.overlay.empty()) {
-    if (Status s = writePng(args.overlay, renderPathOverlay(*reference_edges, matches, paths)); !s) return s;
+    if (Status s = writePng(args.overlay, renderPathOverlay(job.outputs().reference_edges, matches, paths)); !s)
+      return s;
   }
   if (!args.plot3d.empty()) {
     if (Status s = writePng(args.plot3d, renderPath3d(paths)); !s) return s;
