@@ -1,0 +1,194 @@
+// ALTER cycle jitter over a pseudo-terminal (issue 5 §8): the controller simulator plays
+// the PUMA in its own thread on a pty, the host streams a slow oscillation through
+// AlterClient (every correction through the safety envelope) for N cycles, and the
+// program reports the period error of the controller's ticks and of the CYCLE arrivals
+// at the host (p50 / p99 / max), cycles off by more than 1 ms, and missed cycles.
+//
+//   alter_jitter_benchmark [--cycles 2000] [--cycle-ms 28]
+//
+// Target (issue 5): p99 within 1 ms of the period and no missed cycle on an idle machine.
+// A plain program, not a Google Benchmark: one long real-time run is the measurement.
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "seampilot/robot/alter_client.h"
+#include "seampilot/robot/puma_simulator.h"
+#include "seampilot/robot/transport.h"
+
+namespace seampilot::robot {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// y(t) = start + amplitude * sin(2 pi t / period): about 31 mm/s at most, well inside the
+// envelope, for exactly `cycles` targets.
+class Oscillation final : public MotionSource {
+ public:
+  Oscillation(const Isometry3& start, std::uint64_t cycles, double cycle_s)
+      : start_(start), cycles_(cycles), cycle_s_(cycle_s) {}
+  std::optional<Isometry3> next(const Isometry3&) override {
+    ++count_;
+    const double t = static_cast<double>(count_) * cycle_s_;
+    Isometry3 target = start_;
+    target.translation().y() += 20.0 * std::sin(2.0 * kPi * t / 4.0);
+    return target;
+  }
+  [[nodiscard]] bool finished() const override { return count_ >= cycles_; }
+  void requestStop() override { cycles_ = count_; }
+  [[nodiscard]] double progress() const override { return static_cast<double>(count_) / cycles_; }
+
+ private:
+  Isometry3 start_;
+  std::uint64_t cycles_;
+  std::uint64_t count_ = 0;
+  double cycle_s_;
+};
+
+struct Stats {
+  double p50 = 0, p99 = 0, max = 0;
+  std::size_t over_1ms = 0;
+  std::size_t samples = 0;
+};
+
+Stats periodErrors(const std::vector<double>& times_s, double period_ms) {
+  std::vector<double> error_ms;
+  for (std::size_t i = 1; i < times_s.size(); ++i) {
+    error_ms.push_back(std::abs((times_s[i] - times_s[i - 1]) * 1e3 - period_ms));
+  }
+  Stats stats;
+  if (error_ms.empty()) return stats;
+  std::sort(error_ms.begin(), error_ms.end());
+  stats.samples = error_ms.size();
+  stats.p50 = error_ms[error_ms.size() / 2];
+  stats.p99 = error_ms[std::min(error_ms.size() - 1, error_ms.size() * 99 / 100)];
+  stats.max = error_ms.back();
+  stats.over_1ms =
+      static_cast<std::size_t>(std::count_if(error_ms.begin(), error_ms.end(), [](double e) { return e > 1.0; }));
+  return stats;
+}
+
+std::string loadAverage() {
+  std::ifstream in("/proc/loadavg");
+  std::string one, five, fifteen;
+  in >> one >> five >> fifteen;
+  return one + " " + five + " " + fifteen;
+}
+
+int run(int argc, char** argv) {
+  std::uint64_t cycles = 2000;
+  double cycle_ms = 28.0;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    if (std::strcmp(argv[i], "--cycles") == 0) {
+      cycles = std::strtoull(argv[i + 1], nullptr, 10);
+    } else if (std::strcmp(argv[i], "--cycle-ms") == 0) {
+      cycle_ms = std::strtod(argv[i + 1], nullptr);
+    } else {
+      std::fprintf(stderr, "usage: %s [--cycles N] [--cycle-ms T]\n", argv[0]);
+      return 2;
+    }
+  }
+  if (cycles < 10 || !(cycle_ms >= 1.0)) {
+    std::fprintf(stderr, "need --cycles >= 10 and --cycle-ms >= 1\n");
+    return 2;
+  }
+  const std::string load_before = loadAverage();
+  const Duration period = fromSeconds(cycle_ms / 1e3);
+
+  auto pty = PtyPair::create();
+  if (!pty) {
+    std::fprintf(stderr, "%s\n", pty.message().c_str());
+    return 1;
+  }
+  SteadyClock clock;
+  SimulatorOptions simulator_options;
+  simulator_options.cycle_period = period;
+  PumaSimulator simulator((*pty)->master(), clock, simulator_options);
+  std::atomic<bool> stop{false};
+  std::thread controller([&] { simulator.run(stop); });
+
+  int exit_code = 0;
+  std::vector<double> arrivals_s;
+  arrivals_s.reserve(cycles + 16);
+  std::optional<StreamReport> report;
+  {
+    auto port = openSerialPort((*pty)->slavePath(), SerialSettings{});
+    if (!port) {
+      std::fprintf(stderr, "%s\n", port.message().c_str());
+      exit_code = 1;
+    } else {
+      SessionOptions session;
+      session.cycle_period = period;
+      // Zero increment: a missed cycle is counted, not turned into a fault that ends the run.
+      session.missed = {MissedCycleKind::kZeroIncrement, 3};
+      AlterClient client(**port, clock, session);
+      auto status = Status::ok();
+      if (Status connected = client.connect(); !connected) status = connected;
+      std::optional<Isometry3> start;
+      if (status) {
+        auto read = client.readStatus();
+        if (read)
+          start = read->world_from_flange;
+        else
+          status = read.status();
+      }
+      if (status) {
+        Oscillation source(*start, cycles, cycle_ms / 1e3);
+        const TimePoint t0 = clock.now();
+        StreamCallbacks callbacks;
+        callbacks.on_cycle = [&](const CycleMessage&, double) { arrivals_s.push_back(toSeconds(clock.now() - t0)); };
+        auto streamed = client.stream(source, callbacks);
+        if (streamed)
+          report = *streamed;
+        else
+          status = streamed.status();
+      }
+      if (!status) {
+        std::fprintf(stderr, "stream failed: %s\n", status.message().c_str());
+        exit_code = 1;
+      }
+    }
+  }
+  stop = true;
+  controller.join();
+
+  std::vector<double> ticks_s;
+  for (const auto& sample : simulator.executed()) ticks_s.push_back(sample.time);
+  // The first executed sample is the ALTER start; the ticks after it are the cycles.
+  const Stats controller_stats = periodErrors(ticks_s, cycle_ms);
+  const Stats host_stats = periodErrors(arrivals_s, cycle_ms);
+  std::printf("ALTER jitter over a pty: %llu cycles of %.1f ms requested, load average before %s, after %s\n",
+              static_cast<unsigned long long>(cycles), cycle_ms, load_before.c_str(), loadAverage().c_str());
+  std::printf("| where | intervals | p50 (ms) | p99 (ms) | max (ms) | > 1 ms |\n|---|---|---|---|---|---|\n");
+  std::printf("| controller ticks (simulator) | %zu | %.3f | %.3f | %.3f | %zu |\n", controller_stats.samples,
+              controller_stats.p50, controller_stats.p99, controller_stats.max, controller_stats.over_1ms);
+  std::printf("| CYCLE arrivals at the host | %zu | %.3f | %.3f | %.3f | %zu |\n", host_stats.samples, host_stats.p50,
+              host_stats.p99, host_stats.max, host_stats.over_1ms);
+  const auto& counters = simulator.counters();
+  std::printf("missed cycles (controller): %llu, late corrections: %llu, corrections applied: %llu",
+              static_cast<unsigned long long>(counters.missed),
+              static_cast<unsigned long long>(counters.late_corrections),
+              static_cast<unsigned long long>(counters.corrections_applied));
+  if (report) {
+    std::printf(", host cycles answered: %llu, holds: %llu, retransmissions: %llu, largest step %.3f mm\n",
+                static_cast<unsigned long long>(report->cycles), static_cast<unsigned long long>(report->holds),
+                static_cast<unsigned long long>(report->link.retransmissions), report->safety.largest_step);
+  } else {
+    std::printf("\n");
+  }
+  return exit_code;
+}
+
+}  // namespace
+}  // namespace seampilot::robot
+
+int main(int argc, char** argv) {
+  return seampilot::robot::run(argc, argv);
+}
