@@ -9,7 +9,7 @@
 #include <QTest>
 #include <filesystem>
 
-#include "gui_test_app.h"
+#include "gui_test_support.h"
 #include "test_support.h"
 
 namespace seampilot::gui {
@@ -39,7 +39,7 @@ std::vector<SeamPath> twoSeams() {
 }
 
 TEST(Path3dView, KnownPointsProjectWhereExpected) {
-  test::guiApplication();
+  test::application();
   Path3dView view;
   view.resize(470, 400);  // drawing area 400 x 400 (70 px legend)
   view.setCentre({100, 200, 300});
@@ -75,7 +75,7 @@ TEST(Path3dView, KnownPointsProjectWhereExpected) {
 }
 
 TEST(Path3dView, FitPutsEveryPointInsideTheDrawingArea) {
-  test::guiApplication();
+  test::application();
   Path3dView view;
   view.resize(470, 400);
   view.setPaths(twoSeams());
@@ -94,7 +94,7 @@ TEST(Path3dView, FitPutsEveryPointInsideTheDrawingArea) {
 }
 
 TEST(Path3dView, HighlightChangesThePixelsAroundThePoint) {
-  test::guiApplication();
+  test::application();
   Path3dView view;
   view.resize(470, 400);
   view.setPaths(twoSeams());
@@ -120,7 +120,7 @@ TEST(Path3dView, HighlightChangesThePixelsAroundThePoint) {
 }
 
 TEST(Path3dView, ExportWritesAValidPngAtomically) {
-  test::guiApplication();
+  test::application();
   Path3dView view;
   view.resize(320, 240);
   view.setPaths(twoSeams());
@@ -144,7 +144,7 @@ TEST(Path3dView, ExportWritesAValidPngAtomically) {
 }
 
 TEST(Path3dView, RobotPoseIsDrawn) {
-  test::guiApplication();
+  test::application();
   Path3dView view;
   view.resize(470, 400);
   view.setPaths(twoSeams());
@@ -166,8 +166,33 @@ TEST(Path3dView, RobotPoseIsDrawn) {
   EXPECT_EQ(view.render(view.size()), without);
 }
 
+TEST(Path3dView, ToolFrameTriadsAreDrawnWhenEnabled) {
+  test::application();
+  Path3dView view;
+  view.resize(470, 400);
+  auto seams = twoSeams();
+  // Point frames: x along the seam, z down (the torch), y = z x x.
+  for (auto& path : seams) {
+    for (auto& point : path.points) point.rotation << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+  }
+  view.setPaths(seams);
+  const QImage plain = view.render(view.size());
+  EXPECT_FALSE(view.toolFramesVisible());
+  view.setToolFramesVisible(true);
+  const QImage triads = view.render(view.size());
+  EXPECT_NE(plain, triads);
+  // The z triad of a point points down the screen (blue just below the point).
+  const QPointF point = view.project(view.paths()[0].points[5].position);
+  bool blue = false;
+  for (int dy = 5; dy < 12 && !blue; ++dy) {
+    const QColor c = triads.pixelColor(int(std::lround(point.x())), int(point.y()) + dy);
+    blue = c.blue() > 150 && c.red() < 150;
+  }
+  EXPECT_TRUE(blue);
+}
+
 TEST(Path3dView, DragOrbitsWheelZoomsClickPicks) {
-  test::guiApplication();
+  test::application();
   Path3dView view;
   view.resize(470, 400);
   view.show();

@@ -11,7 +11,7 @@
 #include <QTest>
 #include <functional>
 
-#include "gui_test_app.h"
+#include "gui_test_support.h"
 #include "test_support.h"
 
 namespace seampilot::gui {
@@ -64,7 +64,7 @@ SeamPath straightSeam(const Isometry3& start, const Eigen::Vector3d& direction, 
 }
 
 TEST(RobotPanel, ControlsAreDisabledUntilConnected) {
-  test::guiApplication();
+  test::application();
   RobotPanel panel;
   panel.show();
   ASSERT_NE(panel.jogButton(0, 1), nullptr);
@@ -80,7 +80,7 @@ TEST(RobotPanel, ControlsAreDisabledUntilConnected) {
 }
 
 TEST(RobotPanel, ConnectsToTheSimulatorAndJogsPlusX5mm) {
-  test::guiApplication();
+  test::application();
   RobotPanel panel;
   panel.show();
   QSignalSpy poses(&panel, &RobotPanel::poseChanged);
@@ -117,13 +117,18 @@ TEST(RobotPanel, ConnectsToTheSimulatorAndJogsPlusX5mm) {
 }
 
 TEST(RobotPanel, StreamsASmallPathWithProgressTo100Percent) {
-  test::guiApplication();
+  test::application();
   RobotPanel panel;
   connectPanel(panel);
   const Isometry3 start = *panel.currentPose();
   panel.setPaths({straightSeam(start, {0, 1, 0.2}, 20.0, 5)});
   QSignalSpy progress(&panel, &RobotPanel::progressChanged);
+  // The GUI thread only queues the work: the call returns at once.
+  QElapsedTimer call;
+  call.start();
   ASSERT_TRUE(panel.streamPath(0));
+  EXPECT_LT(call.elapsed(), 50);
+  EXPECT_TRUE(panel.isBusy());
   ASSERT_TRUE(waitMotion(panel));
   ASSERT_TRUE(panel.lastOutcome().ok) << panel.lastOutcome().message.toStdString();
   EXPECT_EQ(panel.progressPercent(), 100);
@@ -138,7 +143,7 @@ TEST(RobotPanel, StreamsASmallPathWithProgressTo100Percent) {
 }
 
 TEST(RobotPanel, AbortMidStreamStopsShortOfTheEnd) {
-  test::guiApplication();
+  test::application();
   RobotPanel panel;
   connectPanel(panel);
   const Isometry3 start = *panel.currentPose();
@@ -164,7 +169,7 @@ TEST(RobotPanel, AbortMidStreamStopsShortOfTheEnd) {
 }
 
 TEST(RobotPanel, StopButtonHaltsAndLatchesUntilReset) {
-  test::guiApplication();
+  test::application();
   RobotPanel panel;
   panel.show();
   connectPanel(panel);
@@ -194,7 +199,7 @@ TEST(RobotPanel, StopButtonHaltsAndLatchesUntilReset) {
 }
 
 TEST(RobotPanel, AStalledGuiTripsTheEnvelopeWatchdog) {
-  test::guiApplication();
+  test::application();
   RobotPanel panel;
   connectPanel(panel);
   const Isometry3 start = *panel.currentPose();
@@ -212,7 +217,7 @@ TEST(RobotPanel, AStalledGuiTripsTheEnvelopeWatchdog) {
 }
 
 TEST(RobotPanel, UnstreamablePathsAreRefusedAndNothingMoves) {
-  test::guiApplication();
+  test::application();
   RobotPanel panel;
   connectPanel(panel);
   const Isometry3 start = *panel.currentPose();
@@ -236,7 +241,7 @@ TEST(RobotPanel, UnstreamablePathsAreRefusedAndNothingMoves) {
 }
 
 TEST(RobotPanel, JogsThroughThePtySimulatorAndDisconnects) {
-  test::guiApplication();
+  test::application();
   RobotPanel panel;
   QSignalSpy connection(&panel, &RobotPanel::connectionChanged);
   connectPanel(panel, simulatorSpec(RobotConnectionSpec::Kind::kPtySimulator));

@@ -9,7 +9,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "gui_test_app.h"
+#include "gui_test_support.h"
 #include "seampilot/core/rig_io.h"
 #include "test_support.h"
 
@@ -39,7 +39,7 @@ void writeText(const std::filesystem::path& file, const std::string& text) {
 }
 
 TEST(SystemPanel, LoadsTheBundledPsvsSample) {
-  test::guiApplication();
+  test::application();
   SystemPanel panel;
   QSignalSpy changed(&panel, &SystemPanel::rigChanged);
   EXPECT_TRUE(panel.problems().contains(QStringLiteral("no camera model loaded")));
@@ -64,7 +64,7 @@ TEST(SystemPanel, LoadsTheBundledPsvsSample) {
 }
 
 TEST(SystemPanel, LoadsTheBundledStereoRigByFolderOrFile) {
-  test::guiApplication();
+  test::application();
   SystemPanel panel;
   ASSERT_TRUE(panel.loadRig(q(samples() / "stereo"))) << panel.lastMessage().toStdString();
   EXPECT_EQ(panel.rigKind(), SystemPanel::RigKind::kStereo);
@@ -80,7 +80,7 @@ TEST(SystemPanel, LoadsTheBundledStereoRigByFolderOrFile) {
 }
 
 TEST(SystemPanel, ABadFileNamesFileAndKeyAndKeepsThePreviousValues) {
-  test::guiApplication();
+  test::application();
   SystemPanel panel;
   ASSERT_TRUE(panel.loadRig(q(samples() / "psvs/psvs.yml")));
   ASSERT_TRUE(panel.loadHandEye(q(samples() / "psvs/handeye.yml")));
@@ -121,7 +121,7 @@ TEST(SystemPanel, ABadFileNamesFileAndKeyAndKeepsThePreviousValues) {
 }
 
 TEST(SystemPanel, SaveRoundTrips) {
-  test::guiApplication();
+  test::application();
   SystemPanel panel;
   ASSERT_TRUE(panel.loadRig(q(samples() / "psvs/psvs.yml")));
   ASSERT_TRUE(panel.loadHandEye(q(samples() / "psvs/handeye.yml")));
@@ -164,7 +164,7 @@ TEST(SystemPanel, SaveRoundTrips) {
 }
 
 TEST(SystemPanel, InvalidParametersAreListedAsProblems) {
-  test::guiApplication();
+  test::application();
   SystemPanel panel;
   PsvsParameters p;
   p.image_width = p.image_height = 512;
