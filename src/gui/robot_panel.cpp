@@ -19,6 +19,7 @@
 #include <thread>
 
 #include "seampilot/core/euler.h"
+#include "seampilot/robot/safety_config.h"
 
 namespace seampilot::gui {
 
@@ -563,8 +564,25 @@ void RobotPanel::refreshPorts() {
   if (again >= 0) port_combo_->setCurrentIndex(again);
 }
 
+Status RobotPanel::loadRobotConfiguration(const std::filesystem::path& arm_file,
+                                          const std::filesystem::path& safety_file) {
+  RobotConnectionSpec next = defaults_;
+  if (!arm_file.empty()) {
+    auto arm = loadPumaConfig(arm_file);
+    if (!arm) return arm.status();
+    next.config = *arm;
+  }
+  if (!safety_file.empty()) {
+    auto limits = loadSafetyLimits(safety_file);
+    if (!limits) return limits.status();
+    next.session.safety = *limits;
+  }
+  defaults_ = next;
+  return Status::ok();
+}
+
 void RobotPanel::connectSelected() {
-  RobotConnectionSpec spec;
+  RobotConnectionSpec spec = defaults_;
   const int index = port_combo_->currentIndex();
   const QString text = port_combo_->currentText().trimmed();
   const QString data = index >= 0 && port_combo_->itemText(index) == port_combo_->currentText()

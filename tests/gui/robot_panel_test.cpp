@@ -9,6 +9,8 @@
 #include <QPushButton>
 #include <QSignalSpy>
 #include <QTest>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 
 #include "gui_test_support.h"
@@ -263,6 +265,40 @@ TEST(RobotPanel, JogsThroughThePtySimulatorAndDisconnects) {
   ASSERT_TRUE(waitUntil([&] { return connection.count() >= 3; }, 5000));
   EXPECT_FALSE(panel.isConnected());
   EXPECT_TRUE(panel.statusText().contains(QStringLiteral("/dev/does-not-exist"))) << panel.statusText().toStdString();
+}
+
+TEST(RobotPanel, ConfigurationFilesReachTheEnvelope) {
+  test::application();
+  RobotPanel panel;
+  // The bundled files are the defaults and connect as they are.
+  ASSERT_TRUE(panel.loadRobotConfiguration(seampilot::test::sourceDir() / "config/robot/puma761.conf",
+                                           seampilot::test::sourceDir() / "config/robot/safety.conf"));
+  EXPECT_DOUBLE_EQ(panel.connectionDefaults().session.safety.max_step, 8.0);
+  // A workspace that ends 2 mm in front of the home pose (x 749.264 mm): a 5 mm jog along
+  // +x is stopped by the envelope at the boundary.
+  const auto safety = seampilot::test::tempDir() / "safety.conf";
+  std::ofstream(safety) << "workspace_min -1400 -1400 -900\nworkspace_max 751.3 1400 1500\n";
+  ASSERT_TRUE(panel.loadRobotConfiguration({}, safety));
+  RobotConnectionSpec defaults = panel.connectionDefaults();
+  defaults.session.missed = {MissedCycleKind::kZeroIncrement, 3};
+  panel.setConnectionDefaults(defaults);
+  panel.connectSelected();  // the first entry: the in-process simulator
+  ASSERT_TRUE(waitUntil([&] { return panel.isConnected(); }, 10000)) << panel.statusText().toStdString();
+  const Isometry3 start = *panel.currentPose();
+  ASSERT_TRUE(panel.jog(AlterFrame::kWorld, {5, 0, 0}, Eigen::Vector3d::Zero()));
+  ASSERT_TRUE(waitMotion(panel));
+  EXPECT_FALSE(panel.lastOutcome().ok);
+  EXPECT_TRUE(panel.lastOutcome().message.contains(QStringLiteral("workspace")))
+      << panel.lastOutcome().message.toStdString();
+  EXPECT_TRUE(panel.isStopLatched());
+  EXPECT_LE(panel.currentPose()->translation().x(), 751.3);
+  EXPECT_GT(panel.currentPose()->translation().x(), start.translation().x());
+  // A bad file changes nothing and names the file and line.
+  const auto bad = seampilot::test::tempDir() / "bad.conf";
+  std::ofstream(bad) << "max_step 8\nmax_sped 3\n";
+  const Status refused = panel.loadRobotConfiguration({}, bad);
+  EXPECT_NE(refused.message().find("bad.conf:2"), std::string::npos) << refused.message();
+  EXPECT_DOUBLE_EQ(panel.connectionDefaults().session.safety.workspace.max().x(), 751.3);
 }
 
 }  // namespace

@@ -22,6 +22,7 @@
 #include <QWidget>
 #include <atomic>
 #include <chrono>
+#include <filesystem>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -129,6 +130,15 @@ class RobotPanel : public QWidget {
   void connectSelected();  // what the connection combo box shows
   void disconnectRobot();
   void refreshPorts();
+  // What connectSelected() uses besides the port: session (cycle period, ALTER mode,
+  // missed-cycle policy, safety limits), simulator options, arm configuration.
+  void setConnectionDefaults(const RobotConnectionSpec& defaults) { defaults_ = defaults; }
+  [[nodiscard]] const RobotConnectionSpec& connectionDefaults() const { return defaults_; }
+  // Reads an arm file (config/robot/puma761.conf, loadPumaConfig) and a safety file
+  // (config/robot/safety.conf, loadSafetyLimits) into the defaults; an empty path keeps
+  // that part. On an error (it names the file and line) nothing changes. Applies from the
+  // next connection.
+  Status loadRobotConfiguration(const std::filesystem::path& arm_file, const std::filesystem::path& safety_file);
   [[nodiscard]] bool isConnected() const { return connected_; }
   [[nodiscard]] bool isBusy() const { return busy_; }
   [[nodiscard]] const QString& statusText() const { return status_text_; }
@@ -188,6 +198,7 @@ class RobotPanel : public QWidget {
   MotionOutcome last_outcome_;
   QString status_text_;
   std::vector<SeamPath> paths_;
+  RobotConnectionSpec defaults_;
   Isometry3 flange_from_tool_ = Isometry3::Identity();
   robot::MotionLimits path_limits_;
   robot::MotionLimits jog_limits_;
