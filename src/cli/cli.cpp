@@ -18,6 +18,7 @@ int run(const std::vector<std::string>& arguments, std::ostream& out, std::ostre
   addSynthCommand(app, action);
   addRobotCommands(app, action);
   addPathCommand(app, action);
+  addCalibrateCommand(app, action);
 
   std::vector<std::string> reversed(arguments.rbegin(), arguments.rend());
   try {

@@ -20,5 +20,6 @@ struct UsageError : std::runtime_error {
 void addSynthCommand(CLI::App& app, Action& action);
 void addRobotCommands(CLI::App& app, Action& action);  // pose, jog, send (robot_commands.cpp)
 void addPathCommand(CLI::App& app, Action& action);
+void addCalibrateCommand(CLI::App& app, Action& action);  // calibrate intrinsics|stereo|handeye|dlt|psvs
 
 }  // namespace seampilot::cli
