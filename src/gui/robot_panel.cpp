@@ -354,7 +354,10 @@ RobotPanel::RobotPanel(QWidget* parent) : QWidget(parent) {
   connect(worker_, &RobotWorker::connectionChanged, this, [this](bool connected, const QString& message) {
     connected_ = connected;
     if (connected) stop_latched_ = false;
-    if (!connected) pose_.reset();
+    if (!connected) {
+      pose_.reset();
+      pose_label_->setText(tr("not connected\n "));
+    }
     showStatus(message, !connected && message != tr("disconnected"));
     updateEnabled();
     Q_EMIT connectionChanged(connected, message);
@@ -434,7 +437,7 @@ void RobotPanel::buildUi() {
   auto* pose_box = new QGroupBox(tr("Flange W_T_F"), this);
   pose_box->setToolTip(tr("The controller's flange pose (seed 000 angles: R = Rz(roll) Ry(pitch) Rx(yaw))"));
   auto* pose_layout = new QVBoxLayout(pose_box);
-  pose_label_ = new QLabel(tr("—"), pose_box);
+  pose_label_ = new QLabel(tr("not connected\n "), pose_box);  // two lines from the start: no relayout
   pose_label_->setFont(QFont(QStringLiteral("monospace")));
   pose_label_->setTextInteractionFlags(Qt::TextSelectableByMouse);
   pose_layout->addWidget(pose_label_);
