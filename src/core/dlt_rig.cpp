@@ -531,7 +531,7 @@ Status writeDltAccuracyPlot(const std::filesystem::path& file, const DltRigCalib
   }
   cv::putText(plot, "measurement distance [mm]", cv::Point(width / 2 - 110, height - 15), cv::FONT_HERSHEY_SIMPLEX, 0.5,
               black);
-  cv::putText(plot, "3D error [mm]", cv::Point(10, 25), cv::FONT_HERSHEY_SIMPLEX, 0.5, black);
+  cv::putText(plot, "3D error [mm]", cv::Point(10, 16), cv::FONT_HERSHEY_SIMPLEX, 0.5, black);
   for (size_t i = 1; i < c.bins.size(); ++i) {
     cv::line(plot, toPixel(c.bins[i - 1].distance_mm, c.bins[i - 1].bound_mm),
              toPixel(c.bins[i].distance_mm, c.bins[i].bound_mm), grey, 2, cv::LINE_AA);
@@ -542,8 +542,8 @@ Status writeDltAccuracyPlot(const std::filesystem::path& file, const DltRigCalib
     if (std::isfinite(c.leave_one_out_error_mm[i]))
       cv::circle(plot, toPixel(c.target_depth_mm[i], c.leave_one_out_error_mm[i]), 4, red, 1, cv::LINE_AA);
   }
-  cv::putText(plot, "blue: predicted RMS   grey: Z^2 sd/(fB)   red: leave-one-out targets", cv::Point(left, 28),
-              cv::FONT_HERSHEY_SIMPLEX, 0.42, black);
+  cv::putText(plot, "blue: predicted RMS   grey: Z^2 sd/(fB)   red: leave-one-out targets",
+              cv::Point(left + 10, top - 4), cv::FONT_HERSHEY_SIMPLEX, 0.42, black);
   return writeFileAtomically(file, [&](const std::filesystem::path& temporary) -> Status {
     try {
       if (!cv::imwrite(temporary.string(), plot)) return Status::error(file.string() + ": cannot write the plot");
