@@ -19,6 +19,8 @@ int run(const std::vector<std::string>& arguments, std::ostream& out, std::ostre
   addRobotCommands(app, action);
   addPathCommand(app, action);
   addCalibrateCommand(app, action);
+  addDisparityCommand(app, action);
+  addTrackCommand(app, action);
 
   std::vector<std::string> reversed(arguments.rbegin(), arguments.rend());
   try {

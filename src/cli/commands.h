@@ -21,5 +21,7 @@ void addSynthCommand(CLI::App& app, Action& action);
 void addRobotCommands(CLI::App& app, Action& action);  // pose, jog, send (robot_commands.cpp)
 void addPathCommand(CLI::App& app, Action& action);
 void addCalibrateCommand(CLI::App& app, Action& action);  // calibrate intrinsics|stereo|handeye|dlt|psvs
+void addDisparityCommand(CLI::App& app, Action& action);
+void addTrackCommand(CLI::App& app, Action& action);
 
 }  // namespace seampilot::cli
