@@ -15,8 +15,6 @@
 namespace seampilot {
 namespace {
 
-constexpr double kDegrees = 180.0 / 3.14159265358979323846;
-
 // Reads nested keys of one project file with messages "FILE: key 'a.b': what (got V)".
 class NodeReader {
  public:
@@ -261,7 +259,7 @@ Result<std::vector<ProjectSeam>> readSeams(const NodeReader& reader, const cv::F
   return seams;
 }
 
-// Per point: x y z (mm), yaw pitch roll (deg), residual (px), sigma (mm), u v of the reference
+// Per point: x y z (mm), yaw pitch roll (rad, exact round trip), residual (px), sigma (mm), u v of the reference
 // and the other view (px), polyline, interpolated (0/1).
 constexpr std::size_t kResultColumns = 14;
 
@@ -294,7 +292,7 @@ Result<std::vector<SeamPath>> readResults(const NodeReader& reader, const cv::Fi
       const double* v = values->data() + i;
       PathPoint point;
       point.position = {v[0], v[1], v[2]};
-      point.angles = {v[3] / kDegrees, v[4] / kDegrees, v[5] / kDegrees};
+      point.angles = {v[3], v[4], v[5]};
       point.rotation = rotationFromSeedEuler(point.angles);
       point.residual_px = v[6];
       point.sigma_mm = v[7];
@@ -394,7 +392,7 @@ Status writeProjectTo(cv::FileStorage& storage, const std::filesystem::path& fil
               << "[:";
       for (const PathPoint& p : path.points) {
         storage << p.position.x() << p.position.y() << p.position.z();
-        storage << p.angles.yaw * kDegrees << p.angles.pitch * kDegrees << p.angles.roll * kDegrees;
+        storage << p.angles.yaw << p.angles.pitch << p.angles.roll;
         storage << p.residual_px << p.sigma_mm << p.reference_pixel.x << p.reference_pixel.y;
         storage << p.other_pixel.x << p.other_pixel.y << p.polyline << (p.interpolated ? 1 : 0);
       }
