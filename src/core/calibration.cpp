@@ -750,9 +750,17 @@ Status writeStereoCalibration(const std::filesystem::path& dir, const StereoCali
   left.camera = calibration.rig.left;
   IntrinsicsCalibration right = calibration.right_mono;
   right.camera = calibration.rig.right;
+  // The stereo solution's errors, so each file's numbers belong to its camera matrix.
+  double left_sum = 0.0, right_sum = 0.0;
   for (size_t i = 0; i < calibration.pairs.size(); ++i) {
     left.per_view_rms_px[i] = calibration.pairs[i].left_rms_px;
     right.per_view_rms_px[i] = calibration.pairs[i].right_rms_px;
+    left_sum += left.per_view_rms_px[i] * left.per_view_rms_px[i];
+    right_sum += right.per_view_rms_px[i] * right.per_view_rms_px[i];
+  }
+  if (!calibration.pairs.empty()) {
+    left.rms_px = std::sqrt(left_sum / static_cast<double>(calibration.pairs.size()));
+    right.rms_px = std::sqrt(right_sum / static_cast<double>(calibration.pairs.size()));
   }
   if (Status status = writeOpenCvCameraFile(dir / "left.yml", left); !status) return status;
   if (Status status = writeOpenCvCameraFile(dir / "right.yml", right); !status) return status;

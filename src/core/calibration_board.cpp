@@ -300,6 +300,9 @@ Result<BoardDetection> detectBoard(const cv::Mat& image, const BoardSpec& spec, 
   if (spec.kind == BoardKind::kCircles || spec.kind == BoardKind::kAsymmetricCircles) {
     const int flags = spec.kind == BoardKind::kCircles ? cv::CALIB_CB_SYMMETRIC_GRID : cv::CALIB_CB_ASYMMETRIC_GRID;
     if (cv::findCirclesGrid(grey, pattern, corners, flags)) {
+      // A symmetric grid reads the same turned by 180 degrees: number it from the left.
+      if (spec.kind == BoardKind::kCircles && corners.front().x > corners.back().x)
+        std::reverse(corners.begin(), corners.end());
       detection.found = true;
       detection.method = "circles-grid";
       detection.image_points = std::move(corners);

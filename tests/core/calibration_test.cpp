@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "seampilot/core/rig_io.h"
 #include "seampilot/core/scene_synth.h"
@@ -143,6 +144,26 @@ TEST(BoardDetection, EmptyImageIsAnErrorAndAMissingBoardIsNotFound) {
   auto charuco = detectBoard(cv::Mat(480, 640, CV_8U, cv::Scalar(128)), parseBoardSpec("charuco:7x5:30:22").value());
   ASSERT_FALSE(charuco);
   EXPECT_NE(charuco.message().find("aruco"), std::string::npos);
+}
+
+TEST(BoardDetection, SymmetricCircleGridInRowMajorOrder) {
+  const BoardSpec board = parseBoardSpec("circles:4x5:20").value();
+  cv::Mat image(480, 640, CV_8U, cv::Scalar(230));
+  std::vector<cv::Point2f> truth;
+  constexpr int kShift = 4;  // cv::circle's fractional bits
+  for (int j = 0; j < board.rows; ++j) {
+    for (int i = 0; i < board.cols; ++i) {
+      const cv::Point2f centre(150.3f + 70.0f * i, 90.6f + 65.0f * j);
+      truth.push_back(centre);
+      cv::circle(image, cv::Point(cvRound(centre.x * (1 << kShift)), cvRound(centre.y * (1 << kShift))), 18 << kShift,
+                 cv::Scalar(30), cv::FILLED, cv::LINE_AA, kShift);
+    }
+  }
+  auto detection = detectBoard(image, board);
+  ASSERT_TRUE(detection) << detection.message();
+  ASSERT_TRUE(detection->found);
+  ASSERT_EQ(detection->image_points.size(), truth.size());
+  for (size_t k = 0; k < truth.size(); ++k) EXPECT_LE(cv::norm(detection->image_points[k] - truth[k]), 0.1) << k;
 }
 
 std::vector<CalibrationView> noisyViews(const PinholeCamera& camera, const BoardSpec& board,
