@@ -148,6 +148,7 @@ Status runStereo(const StereoArguments& a, std::ostream& out) {
 // ---- hand-eye ----
 
 struct HandEyeArguments {
+  bool diversity_only = false;
   std::string poses;
   std::string camera;
   std::string board;
@@ -155,10 +156,22 @@ struct HandEyeArguments {
 };
 
 Status runHandEye(const HandEyeArguments& a, std::ostream& out) {
-  auto camera = readCameraFile(a.camera);
-  if (!camera) return camera.status();
   auto set = readHandEyeSamples(a.poses);
   if (!set) return set.status();
+  if (a.diversity_only) {
+    // While collecting: how well the robot poses so far constrain F_T_C, before any solve.
+    std::vector<Isometry3> poses;
+    for (const auto& s : set->samples) poses.push_back(s.world_from_flange);
+    const PoseDiversity d = assessPoseDiversity(poses);
+    out << "pose diversity " << d.score << " (" << d.pose_count << " poses, largest rotation " << d.max_rotation_deg
+        << " deg, axis spread " << d.axis_spread_deg << " deg, " << d.degenerate_pairs << " degenerate pairs)\n";
+    for (const auto& w : d.warnings) out << "warning: " << w << "\n";
+    return Status::ok();
+  }
+  if (a.camera.empty()) throw UsageError("--camera is required (except with --diversity-only)");
+  if (a.out.empty()) throw UsageError("--out is required (except with --diversity-only)");
+  auto camera = readCameraFile(a.camera);
+  if (!camera) return camera.status();
   std::string board_text = a.board.empty() ? set->board : a.board;
   if (board_text.empty()) throw UsageError("--board is needed: " + a.poses + " does not name the board");
   const BoardSpec board = boardOrUsage(board_text);
@@ -345,9 +358,11 @@ void addCalibrateCommand(CLI::App& app, Action& action) {
                  "samples file: sample_count, sample_i_image, sample_i_world_from_flange (4x4 mm), optional "
                  "sample_i_image_points")
       ->required();
-  c3->add_option("--camera", handeye->camera, "camera file (OpenCV sample YAML or ROS camera_info)")->required();
+  c3->add_option("--camera", handeye->camera, "camera file (OpenCV sample YAML or ROS camera_info)");
   c3->add_option("--board", handeye->board, std::string(kBoardHelp) + " (default: the samples file's)");
-  c3->add_option("--out", handeye->out, "output folder")->required();
+  c3->add_option("--out", handeye->out, "output folder");
+  c3->add_flag("--diversity-only", handeye->diversity_only,
+               "only score the robot poses of --poses (while collecting) and print the warnings");
   c3->callback([&action, handeye] { action = [handeye](std::ostream& out) { return runHandEye(*handeye, out); }; });
 
   auto dlt = std::make_shared<DltArguments>();

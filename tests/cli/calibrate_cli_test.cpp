@@ -159,6 +159,13 @@ TEST(CalibrateCli, HandEyeFromAPoseFileAndReSolvedFromTheSavedSamples) {
   EXPECT_EQ(report["methods"].size(), 5u);
   EXPECT_TRUE(report["refined_at_least_as_good_as_best"].get<bool>());
   EXPECT_TRUE(report["pose_diversity"].contains("score"));
+  const auto diversity = runCli({"calibrate", "handeye", "--poses", (dir / "poses.yml").string(), "--diversity-only"});
+  ASSERT_EQ(diversity.code, 0) << diversity.err;
+  EXPECT_NE(diversity.out.find("pose diversity"), std::string::npos) << diversity.out;
+  const auto no_camera =
+      runCli({"calibrate", "handeye", "--poses", (dir / "poses.yml").string(), "--out", out.string()});
+  EXPECT_EQ(no_camera.code, 2);
+  EXPECT_NE(no_camera.err.find("--camera is required"), std::string::npos) << no_camera.err;
   // Re-solve later from what was saved, without the robot.
   const auto again_dir = dir / "again";
   const auto again = runCli({"calibrate", "handeye", "--poses", (out / "samples" / "samples.yml").string(), "--camera",
