@@ -95,6 +95,8 @@ TEST(PsvsCalibration, RecoversAllEightParametersFromSynthesizedViews) {
   }
   const double rms = std::sqrt(sum / count);
   EXPECT_LE(rms, 1.0);
+  std::printf("[ psvs ] Zhang sigma of a_u: left view %.2f px, right view %.2f px\n",
+              calibration->left_view.std_deviations[0], calibration->right_view.std_deviations[0]);
   std::printf(
       "[ psvs ] a_u %+.3f a_v %+.3f u_l0 %+.3f u_r0 %+.3f v_0 %+.3f px, b %+.4f l %+.4f m %+.4f mm; "
       "3D RMS at 380 mm %.3f mm\n",
