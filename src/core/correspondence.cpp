@@ -806,7 +806,8 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         // A fitted offset outside the rig's range is a point outside the depth range: not
         // this seam's copy (or a fit gone astray). Counted, never output.
         const auto range = geometry.offsetRange(role, point.reference);
-        if (point.offset < range.first - kOffsetRangeTolerancePx || point.offset > range.second + kOffsetRangeTolerancePx) {
+        if (point.offset < range.first - kOffsetRangeTolerancePx ||
+            point.offset > range.second + kOffsetRangeTolerancePx) {
           ++result.out_of_range_points;
           continue;
         }
@@ -835,9 +836,10 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
   }
   const size_t considered = result.pointCount() + static_cast<size_t>(result.out_of_range_points);
   if (considered > 0 && result.out_of_range_points > kMaxOutOfRangeShare * static_cast<double>(considered)) {
-    return Status::error(detail::concat("no correspondence within the depth range ", geometry.depthRange().min_mm, "..", geometry.depthRange().max_mm, " mm",
-                                        ": ", result.out_of_range_points, " of ", considered,
-                                        " points of the best match fall outside it (check the rig and --min-depth/--max-depth)"));
+    return Status::error(
+        detail::concat("no correspondence within the depth range ", geometry.depthRange().min_mm, "..",
+                       geometry.depthRange().max_mm, " mm", ": ", result.out_of_range_points, " of ", considered,
+                       " points of the best match fall outside it (check the rig and --min-depth/--max-depth)"));
   }
   if (result.pointCount() == 0) return Status::error("no point of the seam could be matched");
   return result;

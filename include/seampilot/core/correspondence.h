@@ -141,8 +141,8 @@ struct SeamCorrespondence {
   std::vector<std::vector<MatchedPoint>> polylines;  // travel order (orderSeam)
   std::vector<cv::Point> other_pixels;               // the corresponding edge, by propagation
   int seed_count = 0;
-  double seed_offset = 0.0;  // the histogram's peak (px)
-  int dropped_points = 0;    // too far from any measurement
+  double seed_offset = 0.0;     // the histogram's peak (px)
+  int dropped_points = 0;       // too far from any measurement
   int out_of_range_points = 0;  // fitted offset outside the rig's depth range (not output)
   size_t pointCount() const;
 };
