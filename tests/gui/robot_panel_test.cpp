@@ -9,9 +9,11 @@
 #include <QPushButton>
 #include <QSignalSpy>
 #include <QTest>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 
-#include "gui_test_app.h"
+#include "gui_test_support.h"
 #include "test_support.h"
 
 namespace seampilot::gui {
@@ -64,7 +66,7 @@ SeamPath straightSeam(const Isometry3& start, const Eigen::Vector3d& direction, 
 }
 
 TEST(RobotPanel, ControlsAreDisabledUntilConnected) {
-  test::guiApplication();
+  test::application();
   RobotPanel panel;
   panel.show();
   ASSERT_NE(panel.jogButton(0, 1), nullptr);
@@ -80,7 +82,7 @@ TEST(RobotPanel, ControlsAreDisabledUntilConnected) {
 }
 
 TEST(RobotPanel, ConnectsToTheSimulatorAndJogsPlusX5mm) {
-  test::guiApplication();
+  test::application();
   RobotPanel panel;
   panel.show();
   QSignalSpy poses(&panel, &RobotPanel::poseChanged);
@@ -117,13 +119,18 @@ TEST(RobotPanel, ConnectsToTheSimulatorAndJogsPlusX5mm) {
 }
 
 TEST(RobotPanel, StreamsASmallPathWithProgressTo100Percent) {
-  test::guiApplication();
+  test::application();
   RobotPanel panel;
   connectPanel(panel);
   const Isometry3 start = *panel.currentPose();
   panel.setPaths({straightSeam(start, {0, 1, 0.2}, 20.0, 5)});
   QSignalSpy progress(&panel, &RobotPanel::progressChanged);
+  // The GUI thread only queues the work: the call returns at once.
+  QElapsedTimer call;
+  call.start();
   ASSERT_TRUE(panel.streamPath(0));
+  EXPECT_LT(call.elapsed(), 50);
+  EXPECT_TRUE(panel.isBusy());
   ASSERT_TRUE(waitMotion(panel));
   ASSERT_TRUE(panel.lastOutcome().ok) << panel.lastOutcome().message.toStdString();
   EXPECT_EQ(panel.progressPercent(), 100);
@@ -138,7 +145,7 @@ TEST(RobotPanel, StreamsASmallPathWithProgressTo100Percent) {
 }
 
 TEST(RobotPanel, AbortMidStreamStopsShortOfTheEnd) {
-  test::guiApplication();
+  test::application();
   RobotPanel panel;
   connectPanel(panel);
   const Isometry3 start = *panel.currentPose();
@@ -164,7 +171,7 @@ TEST(RobotPanel, AbortMidStreamStopsShortOfTheEnd) {
 }
 
 TEST(RobotPanel, StopButtonHaltsAndLatchesUntilReset) {
-  test::guiApplication();
+  test::application();
   RobotPanel panel;
   panel.show();
   connectPanel(panel);
@@ -194,7 +201,7 @@ TEST(RobotPanel, StopButtonHaltsAndLatchesUntilReset) {
 }
 
 TEST(RobotPanel, AStalledGuiTripsTheEnvelopeWatchdog) {
-  test::guiApplication();
+  test::application();
   RobotPanel panel;
   connectPanel(panel);
   const Isometry3 start = *panel.currentPose();
@@ -212,7 +219,7 @@ TEST(RobotPanel, AStalledGuiTripsTheEnvelopeWatchdog) {
 }
 
 TEST(RobotPanel, UnstreamablePathsAreRefusedAndNothingMoves) {
-  test::guiApplication();
+  test::application();
   RobotPanel panel;
   connectPanel(panel);
   const Isometry3 start = *panel.currentPose();
@@ -236,7 +243,7 @@ TEST(RobotPanel, UnstreamablePathsAreRefusedAndNothingMoves) {
 }
 
 TEST(RobotPanel, JogsThroughThePtySimulatorAndDisconnects) {
-  test::guiApplication();
+  test::application();
   RobotPanel panel;
   QSignalSpy connection(&panel, &RobotPanel::connectionChanged);
   connectPanel(panel, simulatorSpec(RobotConnectionSpec::Kind::kPtySimulator));
@@ -258,6 +265,40 @@ TEST(RobotPanel, JogsThroughThePtySimulatorAndDisconnects) {
   ASSERT_TRUE(waitUntil([&] { return connection.count() >= 3; }, 5000));
   EXPECT_FALSE(panel.isConnected());
   EXPECT_TRUE(panel.statusText().contains(QStringLiteral("/dev/does-not-exist"))) << panel.statusText().toStdString();
+}
+
+TEST(RobotPanel, ConfigurationFilesReachTheEnvelope) {
+  test::application();
+  RobotPanel panel;
+  // The bundled files are the defaults and connect as they are.
+  ASSERT_TRUE(panel.loadRobotConfiguration(seampilot::test::sourceDir() / "config/robot/puma761.conf",
+                                           seampilot::test::sourceDir() / "config/robot/safety.conf"));
+  EXPECT_DOUBLE_EQ(panel.connectionDefaults().session.safety.max_step, 8.0);
+  // A workspace that ends 2 mm in front of the home pose (x 749.264 mm): a 5 mm jog along
+  // +x is stopped by the envelope at the boundary.
+  const auto safety = seampilot::test::tempDir() / "safety.conf";
+  std::ofstream(safety) << "workspace_min -1400 -1400 -900\nworkspace_max 751.3 1400 1500\n";
+  ASSERT_TRUE(panel.loadRobotConfiguration({}, safety));
+  RobotConnectionSpec defaults = panel.connectionDefaults();
+  defaults.session.missed = {MissedCycleKind::kZeroIncrement, 3};
+  panel.setConnectionDefaults(defaults);
+  panel.connectSelected();  // the first entry: the in-process simulator
+  ASSERT_TRUE(waitUntil([&] { return panel.isConnected(); }, 10000)) << panel.statusText().toStdString();
+  const Isometry3 start = *panel.currentPose();
+  ASSERT_TRUE(panel.jog(AlterFrame::kWorld, {5, 0, 0}, Eigen::Vector3d::Zero()));
+  ASSERT_TRUE(waitMotion(panel));
+  EXPECT_FALSE(panel.lastOutcome().ok);
+  EXPECT_TRUE(panel.lastOutcome().message.contains(QStringLiteral("workspace")))
+      << panel.lastOutcome().message.toStdString();
+  EXPECT_TRUE(panel.isStopLatched());
+  EXPECT_LE(panel.currentPose()->translation().x(), 751.3);
+  EXPECT_GT(panel.currentPose()->translation().x(), start.translation().x());
+  // A bad file changes nothing and names the file and line.
+  const auto bad = seampilot::test::tempDir() / "bad.conf";
+  std::ofstream(bad) << "max_step 8\nmax_sped 3\n";
+  const Status refused = panel.loadRobotConfiguration({}, bad);
+  EXPECT_NE(refused.message().find("bad.conf:2"), std::string::npos) << refused.message();
+  EXPECT_DOUBLE_EQ(panel.connectionDefaults().session.safety.workspace.max().x(), 751.3);
 }
 
 }  // namespace
