@@ -67,29 +67,35 @@ Status runPath(const PathArguments& args, std::ostream& out) {
   std::map<std::string, size_t> used_by_option;
   for (const CLI::Option* option : args.command->parse_order()) {
     const std::string name = option->get_name();
-    if (name != "--seam" && name != "--area") continue;
+    if (name != "--seam" && name != "--area" && name != "--line") continue;
     const size_t index = used_by_option[name]++;
     const std::string text = option->results().at(index);
-    const bool area = name == "--area";
-    const std::vector<double> values = parseNumbers(text, area ? 4 : 2, name);
+    const bool area = name == "--area", line = name == "--line";
+    const std::vector<double> values = parseNumbers(text, area || line ? 4 : 2, name);
     SeamPick pick;
-    pick.kind = area ? SeamPick::Kind::kArea : SeamPick::Kind::kSeed;
+    pick.kind = area ? SeamPick::Kind::kArea : line ? SeamPick::Kind::kLine : SeamPick::Kind::kSeed;
     pick.point = {values[0], values[1]};
     pick.click_radius = args.click_radius;
     if (area) {
       if (values[2] <= 0 || values[3] <= 0) throw UsageError("--area " + text + ": W and H must be > 0");
       pick.size = {values[2], values[3]};
     }
+    if (line) {
+      pick.end = {values[2], values[3]};
+      if (cv::norm(pick.end - pick.point) < 1.0) throw UsageError("--line " + text + ": the end points are the same");
+    }
     picks.push_back({pick, name, text});
   }
-  if (picks.empty()) throw UsageError("pick at least one seam with --seam X,Y or --area X,Y,W,H");
+  if (picks.empty()) {
+    throw UsageError("pick at least one seam with --seam X,Y, --area X,Y,W,H or --line X1,Y1,X2,Y2");
+  }
 
   PathParameters parameters;
   parameters.max_seeds = args.max_seeds;
   parameters.points = args.points;
   parameters.depth = {args.min_depth, args.max_depth};
   if (!(parameters.depth.min_mm > 0 && parameters.depth.max_mm > parameters.depth.min_mm))
-    throw UsageError("--depth-range: need 0 < MIN < MAX");
+    throw UsageError("--min-depth/--max-depth: need 0 < MIN < MAX");
   auto profile = profileFromOptionName(args.profile);
   if (!profile) throw UsageError("--profile " + args.profile + ": use auto, line, bright or step");
   parameters.profile = *profile;
@@ -155,7 +161,7 @@ void addPathCommand(CLI::App& app, Action& action) {
       app.add_subcommand("path",
                          "Seam to path: process the image(s) with the pipeline, pick seams, find their corresponding\n"
                          "edges (seed-based correspondence) and write the ordered 3D path (x y z yaw pitch roll).\n"
-                         "Pixels given to --seam/--area are pixels of the input left or complex image.");
+                         "Pixels given to --seam/--area/--line are pixels of the input left or complex image.");
   args->command = command;
   command->add_option("--rig", args->rig, "psvs.yml (PSVS) or a folder with intrinsics.yml + extrinsics.yml")
       ->required();
@@ -167,6 +173,11 @@ void addPathCommand(CLI::App& app, Action& action) {
       ->take_all()
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   command->add_option("--area", "edge pixels inside the rectangle X,Y,W,H (repeatable)")
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  command
+      ->add_option("--line",
+                   "a drawn segment X1,Y1,X2,Y2 whose two end points lie on features both views show (a seam\n"
+                   "end, the torch tip): matched by correlation, straight in 3D between them (repeatable)")
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   command->add_option("--click-radius", args->click_radius, "px around a --seam click searched for an edge")
       ->capture_default_str();

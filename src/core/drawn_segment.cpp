@@ -172,43 +172,64 @@ Result<EndpointMatch> matchEndpoint(const cv::Mat& reference_grey, const cv::Mat
   return *best;
 }
 
-Result<SeamCorrespondence> correspondDrawnSegment(const cv::Mat& reference_grey, const cv::Mat& other_grey,
-                                                  cv::Point2d start, cv::Point2d end, const MatchGeometry& geometry,
-                                                  const EndpointMatchOptions& options) {
-  if (cv::norm(start - end) < 1.0) return Status::error("the segment's end points are the same pixel");
-  auto first = matchEndpoint(reference_grey, other_grey, start, geometry, options);
-  if (!first) return Status::error("start point " + first.message());
+Result<SeamCorrespondence> correspondDrawnPolyline(const cv::Mat& reference_grey, const cv::Mat& other_grey,
+                                                   const std::vector<cv::Point2d>& vertices,
+                                                   const MatchGeometry& geometry, const EndpointMatchOptions& options) {
+  if (vertices.size() < 2) return Status::error("a drawn line needs at least two points");
+  for (size_t k = 1; k < vertices.size(); ++k) {
+    if (cv::norm(vertices[k] - vertices[k - 1]) < 1.0) {
+      return Status::error(detail::concat("points ", k, " and ", k + 1, " of the drawn line are the same pixel"));
+    }
+  }
+  const bool segment = vertices.size() == 2;
+  auto name = [&](size_t k) -> std::string {
+    if (segment) return k == 0 ? "start point " : "end point ";
+    return detail::concat("point ", k + 1, " ");
+  };
+  auto first = matchEndpoint(reference_grey, other_grey, vertices[0], geometry, options);
+  if (!first) return Status::error(name(0) + first.message());
+  std::vector<EndpointMatch> matches{*first};
   EndpointMatchOptions same_role = options;
   same_role.reference_role = first->role;
-  auto second = matchEndpoint(reference_grey, other_grey, end, geometry, same_role);
-  if (!second) return Status::error("end point " + second.message());
-  if (!options.reference_role && geometry.sharedImage()) {
-    // Drawn from the other copy, the end point would score better in the other role.
-    EndpointMatchOptions other_role = options;
-    other_role.reference_role = first->role == ViewRole::kLeft ? ViewRole::kRight : ViewRole::kLeft;
-    auto alternative = matchEndpoint(reference_grey, other_grey, end, geometry, other_role);
-    if (alternative && alternative->score > second->score) {
-      return Status::error(
-          "the end points match from different views of the complex image: draw both in the same copy");
+  EndpointMatchOptions other_role = options;
+  other_role.reference_role = first->role == ViewRole::kLeft ? ViewRole::kRight : ViewRole::kLeft;
+  for (size_t k = 1; k < vertices.size(); ++k) {
+    auto match = matchEndpoint(reference_grey, other_grey, vertices[k], geometry, same_role);
+    if (!match) return Status::error(name(k) + match.message());
+    if (!options.reference_role && geometry.sharedImage()) {
+      // Drawn in the other copy, the point would score better in the other role.
+      auto alternative = matchEndpoint(reference_grey, other_grey, vertices[k], geometry, other_role);
+      if (alternative && alternative->score > match->score) {
+        return Status::error(
+            "the drawn points match from different views of the complex image: draw all of them in the same copy");
+      }
     }
+    matches.push_back(*match);
   }
   SeamCorrespondence result;
   result.reference_role = first->role;
   std::vector<MatchedPoint> polyline;
-  for (const EndpointMatch* match : {&*first, &*second}) {
+  for (const EndpointMatch& match : matches) {
     MatchedPoint point;
-    point.reference = match->reference;
-    point.other = match->other;
-    point.offset = point.measured_offset = match->other.x - match->reference.x;
+    point.reference = match.reference;
+    point.other = match.other;
+    point.offset = point.measured_offset = match.other.x - match.reference.x;
     point.sigma_offset_px = options.sigma_offset_px;
-    point.confidence = match->score;
+    point.confidence = match.score;
     polyline.push_back(point);
-    result.other_pixels.emplace_back(cvRound(match->other.x), cvRound(match->other.y));
+    result.other_pixels.emplace_back(cvRound(match.other.x), cvRound(match.other.y));
   }
   result.polylines.push_back(std::move(polyline));
-  result.seed_count = 2;
+  result.seed_count = static_cast<int>(matches.size());
   result.seed_offset = first->other.x - first->reference.x;
   return result;
+}
+
+Result<SeamCorrespondence> correspondDrawnSegment(const cv::Mat& reference_grey, const cv::Mat& other_grey,
+                                                  cv::Point2d start, cv::Point2d end, const MatchGeometry& geometry,
+                                                  const EndpointMatchOptions& options) {
+  if (cv::norm(start - end) < 1.0) return Status::error("the segment's end points are the same pixel");
+  return correspondDrawnPolyline(reference_grey, other_grey, {start, end}, geometry, options);
 }
 
 }  // namespace seampilot

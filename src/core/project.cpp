@@ -158,7 +158,9 @@ Result<Pipeline> readPipelineSteps(const NodeReader& reader, const cv::FileNode&
 }
 
 Result<SeamPick> readPick(const NodeReader& reader, const cv::FileNode& node, const std::string& key) {
-  if (!node.isMap()) return reader.error(key, "must be a map { kind: seed|area, x, y[, width, height], radius }");
+  if (!node.isMap()) {
+    return reader.error(key, "must be a map { kind: seed|area|line, x, y[, width, height][, x2, y2], radius }");
+  }
   auto kind = reader.text(node["kind"], key + ".kind");
   if (!kind) return kind.status();
   SeamPick pick;
@@ -166,8 +168,10 @@ Result<SeamPick> readPick(const NodeReader& reader, const cv::FileNode& node, co
     pick.kind = SeamPick::Kind::kSeed;
   } else if (*kind == "area") {
     pick.kind = SeamPick::Kind::kArea;
+  } else if (*kind == "line") {
+    pick.kind = SeamPick::Kind::kLine;
   } else {
-    return reader.error(key + ".kind", "use seed or area", *kind);
+    return reader.error(key + ".kind", "use seed, area or line", *kind);
   }
   auto x = reader.number(node["x"], key + ".x");
   if (!x) return x.status();
@@ -182,6 +186,13 @@ Result<SeamPick> readPick(const NodeReader& reader, const cv::FileNode& node, co
     if (!height) return height.status();
     if (*height <= 0) return reader.error(key + ".height", "must be > 0", formatNumber(*height));
     pick.size = {*width, *height};
+  }
+  if (pick.kind == SeamPick::Kind::kLine) {
+    auto x2 = reader.number(node["x2"], key + ".x2");
+    if (!x2) return x2.status();
+    auto y2 = reader.number(node["y2"], key + ".y2");
+    if (!y2) return y2.status();
+    pick.end = {*x2, *y2};
   }
   if (!node["radius"].empty()) {
     auto radius = reader.integerIn(node["radius"], key + ".radius", 0, 1000);
@@ -371,9 +382,13 @@ Status writeProjectTo(cv::FileStorage& storage, const std::filesystem::path& fil
         const SeamPick& pick = *seam.pick;
         storage << "pick"
                 << "{"
-                << "kind" << (pick.kind == SeamPick::Kind::kSeed ? "seed" : "area");
+                << "kind"
+                << (pick.kind == SeamPick::Kind::kSeed   ? "seed"
+                    : pick.kind == SeamPick::Kind::kArea ? "area"
+                                                         : "line");
         storage << "x" << pick.point.x << "y" << pick.point.y;
         if (pick.kind == SeamPick::Kind::kArea) storage << "width" << pick.size.width << "height" << pick.size.height;
+        if (pick.kind == SeamPick::Kind::kLine) storage << "x2" << pick.end.x << "y2" << pick.end.y;
         storage << "radius" << pick.click_radius << "}";
       }
       if (!seam.vertices.empty()) writePoints(storage, "vertices", seam.vertices);
@@ -420,9 +435,10 @@ Status checkWritable(const std::filesystem::path& file, const Project& project) 
 }  // namespace
 
 bool ProjectSeam::operator==(const ProjectSeam& other) const {
-  const bool same_pick = pick.has_value() == other.pick.has_value() &&
-                         (!pick || (pick->kind == other.pick->kind && pick->point == other.pick->point &&
-                                    pick->size == other.pick->size && pick->click_radius == other.pick->click_radius));
+  const bool same_pick =
+      pick.has_value() == other.pick.has_value() &&
+      (!pick || (pick->kind == other.pick->kind && pick->point == other.pick->point && pick->size == other.pick->size &&
+                 pick->click_radius == other.pick->click_radius && pick->end == other.pick->end));
   return id == other.id && colour == other.colour && origin == other.origin && same_pick && pixels == other.pixels &&
          vertices == other.vertices;
 }

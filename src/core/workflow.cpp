@@ -1,9 +1,11 @@
 #include "seampilot/core/workflow.h"
 
 #include <algorithm>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "seampilot/core/drawn_segment.h"
 #include "seampilot/core/path_io.h"
 #include "seampilot/core/rig_io.h"
 
@@ -293,6 +295,11 @@ Status SeamJob::addPick(const SeamPick& pick, int* new_id) {
                         cv::Point(cvCeil(std::max(corner.x, far_corner.x)), cvCeil(std::max(corner.y, far_corner.y))));
     return seams_.addByArea(edges, area, new_id);
   }
+  if (pick.kind == SeamPick::Kind::kLine) {
+    const cv::Point2d start = viewFromInput(pick.point), end = viewFromInput(pick.end);
+    return seams_.addLine(cv::Point(cvRound(start.x), cvRound(start.y)), cv::Point(cvRound(end.x), cvRound(end.y)),
+                          new_id);
+  }
   const cv::Point2d click = viewFromInput(pick.point);
   return seams_.addBySeed(edges, cv::Point(cvRound(click.x), cvRound(click.y)), pick.click_radius, new_id);
 }
@@ -302,6 +309,43 @@ std::unique_ptr<MatchGeometry> SeamJob::geometry(const DepthRange& depth) const 
   if (inputs_->psvs()) return std::make_unique<PsvsMatchGeometry>(*inputs_->rig.psvs, depth);
   return std::make_unique<RectifiedStereoGeometry>(inputs_->rectifier->rectification(), depth);
 }
+
+namespace {
+
+// Distance from p to the polyline through `vertices`.
+double distanceToPolyline(const cv::Point2d& p, const std::vector<cv::Point>& vertices) {
+  double best = std::numeric_limits<double>::infinity();
+  for (size_t k = 0; k + 1 < vertices.size(); ++k) {
+    const cv::Point2d a(vertices[k]), b(vertices[k + 1]);
+    const cv::Point2d ab = b - a;
+    const double length2 = ab.dot(ab);
+    const double t = length2 > 0 ? std::clamp((p - a).dot(ab) / length2, 0.0, 1.0) : 0.0;
+    best = std::min(best, cv::norm(a + t * ab - p));
+  }
+  return best;
+}
+
+// A drawn seam's correspondence: lines and polylines through their points; an arc (its pixels
+// leave the polyline through its points) cannot be matched point by point.
+Result<SeamCorrespondence> correspondDrawn(const Seam& seam, const ViewImages& images, const MatchGeometry& geometry,
+                                           const PathParameters& parameters) {
+  const bool straight =
+      seam.vertices.size() >= 2 && std::all_of(seam.path.begin(), seam.path.end(), [&](const cv::Point& pixel) {
+        return distanceToPolyline(cv::Point2d(pixel), seam.vertices) <= 1.0;
+      });
+  if (!straight) {
+    return Status::error(
+        "a drawn arc has no edge in the other view and cannot be matched: draw lines between features both views "
+        "show, or pick the seam on its edge");
+  }
+  std::vector<cv::Point2d> vertices(seam.vertices.begin(), seam.vertices.end());
+  EndpointMatchOptions options;
+  // With a chosen profile the points are taken to lie on seams of that profile and are refined.
+  if (parameters.profile != SeamProfile::kAuto) options.edge_profile = parameters.profile;
+  return correspondDrawnPolyline(images.reference_grey, images.other_grey, vertices, geometry, options);
+}
+
+}  // namespace
 
 Status SeamJob::correspond(const PathParameters& parameters, const JobProgress& progress) {
   if (Status status = parameters.validate(); !status) return status;
@@ -319,7 +363,9 @@ Status SeamJob::correspond(const PathParameters& parameters, const JobProgress& 
   std::size_t done = 0;
   for (const Seam& seam : seams_.seams()) {
     if (cancelled(progress)) return Status::error("cancelled before seam " + std::to_string(seam.id));
-    auto correspondence = correspondSeam(images, seam.pixels, *geometry_of_rig, options);
+    auto correspondence = seam.origin == Seam::Origin::Drawn
+                              ? correspondDrawn(seam, images, *geometry_of_rig, parameters)
+                              : correspondSeam(images, seam.pixels, *geometry_of_rig, options);
     if (!correspondence) return Status::error(detail::concat("seam ", seam.id, ": ", correspondence.message()));
     correspondences.push_back(std::move(*correspondence));
     ids.push_back(seam.id);

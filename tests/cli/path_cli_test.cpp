@@ -207,6 +207,39 @@ TEST_F(PathCli, WorldFrameWithHandEyeAndFlange) {
   EXPECT_NEAR(std::stod(json.substr(x_at + 5)), expected.x(), 1e-3);
 }
 
+// --line between two seam ends (drawn in the right copy): no edge joins them, so they are
+// matched by correlation and the path is the straight 3D segment between the two ends.
+TEST_F(PathCli, DrawnLineBetweenSeamEndsIsStraightIn3d) {
+  auto rig = readPsvsRig(scene_dir_ / "psvs.yml");
+  ASSERT_TRUE(rig);
+  const PsvsModel model(*rig);
+  const Eigen::Vector3d start = truth_.seams[0].points.front(), end = truth_.seams[1].points.back();
+  const Eigen::Vector2d a = model.project(start)->right, b = model.project(end)->right;
+  const std::string line =
+      std::to_string(a.x()) + "," + std::to_string(a.y()) + "," + std::to_string(b.x()) + "," + std::to_string(b.y());
+  const auto out = test::tempDir() / "line.txt";
+  for (const std::string profile : {"auto", "line"}) {
+    const CliRun run = cli({"path", "--rig", (scene_dir_ / "psvs.yml").string(), "--complex",
+                            (scene_dir_ / "complex.png").string(), "--pipeline", pipelineFile(), "--line", line,
+                            "--points", "11", "--profile", profile, "--out", out.string()});
+    ASSERT_EQ(run.code, 0) << run.err;
+    const auto rows = readTextPath(out);
+    ASSERT_EQ(rows.size(), 11u);
+    const Eigen::Vector3d first(rows.front()[0], rows.front()[1], rows.front()[2]);
+    const Eigen::Vector3d last(rows.back()[0], rows.back()[1], rows.back()[2]);
+    // Correlation alone: within 1 mm (superimposed views); refined on the seams: 0.5 mm.
+    const double tolerance = profile == "auto" ? 1.0 : 0.5;
+    EXPECT_LE((first - start).norm(), tolerance) << profile;
+    EXPECT_LE((last - end).norm(), tolerance) << profile;
+    for (const auto& row : rows) {
+      const Eigen::Vector3d p(row[0], row[1], row[2]);
+      const Eigen::Vector3d direction = (last - first).normalized();
+      EXPECT_LE((p - first - (p - first).dot(direction) * direction).norm(), 1e-3)
+          << "not on the segment";  // file: 4 decimals
+    }
+  }
+}
+
 TEST_F(PathCli, FailuresExitWithAMessageAndWriteNothing) {
   const auto out = test::tempDir() / "path.txt";
   {
@@ -249,6 +282,8 @@ TEST_F(PathCli, FailuresExitWithAMessageAndWriteNothing) {
   expect_failure(with({{"--max-seeds", "1"}}), 2, "--max-seeds 1");
   expect_failure(with({{"--format", "xml"}}), 2, "unknown path format");
   expect_failure(with({{"--seam", "abc"}}), 2, "not a number");
+  expect_failure(with({{"--line", "10,10,10.2,10"}}), 2, "--line 10,10,10.2,10: the end points are the same");
+  expect_failure(with({{"--line", "1,200,40,300"}}), 1, "border");
   expect_failure(with({{"--seam", "900,5"}}), 1, "outside");
   expect_failure(with({{"--handeye", (scene_dir_ / "handeye.yml").string()}}), 2, "go together");
   expect_failure(with({{"--rig", (test::tempDir() / "none.yml").string()}}), 1, "none.yml");

@@ -52,19 +52,26 @@ Project exampleProject(const std::filesystem::path& data) {
   ProjectSeam edge;
   edge.id = 1;
   edge.colour = cv::Scalar(0, 0, 255);
-  edge.pick = SeamPick{SeamPick::Kind::kSeed, {110, 250}, {}, 6};
+  edge.pick = SeamPick{SeamPick::Kind::kSeed, {110, 250}, {}, 6, {}};
   edge.pixels = {{10, 20}, {11, 20}, {12, 21}};
   ProjectSeam area;
   area.id = 3;
   area.colour = cv::Scalar(255, 0, 0);
-  area.pick = SeamPick{SeamPick::Kind::kArea, {40.5, 50}, {20, 30.25}, 8};
+  area.pick = SeamPick{SeamPick::Kind::kArea, {40.5, 50}, {20, 30.25}, 8, {}};
   ProjectSeam drawn;
   drawn.id = 4;
   drawn.colour = cv::Scalar(0, 200, 0);
   drawn.origin = Seam::Origin::Drawn;
   drawn.vertices = {{100, 100}, {120, 110}, {130, 140}};
   drawn.pixels = {{100, 100}, {101, 100}};
-  project.seams = {edge, area, drawn};
+  ProjectSeam line;  // --line: a drawn segment whose end points are matched by correlation
+  line.id = 5;
+  line.colour = cv::Scalar(10, 20, 30);
+  line.origin = Seam::Origin::Drawn;
+  line.pick = SeamPick{SeamPick::Kind::kLine, {10.5, 20}, {}, 8, {60, 70.25}};
+  line.vertices = {{11, 20}, {60, 70}};
+  line.pixels = {{11, 20}, {12, 21}};
+  project.seams = {edge, area, drawn, line};
   SeamPath path;
   path.seam_id = 1;
   path.colour = "#ff0000";
@@ -112,8 +119,8 @@ TEST(Project, RoundTripKeepsEveryField) {
   EXPECT_EQ(read->parameters.depth.max_mm, 2500.25);
   EXPECT_EQ(read->click_radius, 6);
   EXPECT_EQ(read->seam_image_size, cv::Size(512, 512));
-  ASSERT_EQ(read->seams.size(), 3u);
-  for (size_t i = 0; i < 3; ++i) EXPECT_TRUE(read->seams[i] == written.seams[i]) << "seam " << i;
+  ASSERT_EQ(read->seams.size(), 4u);
+  for (size_t i = 0; i < 4; ++i) EXPECT_TRUE(read->seams[i] == written.seams[i]) << "seam " << i;
   ASSERT_EQ(read->results.size(), 1u);
   const SeamPath& path = read->results[0];
   EXPECT_EQ(path.seam_id, 1);
@@ -275,13 +282,13 @@ TEST(Project, SeamsRestoreExactlyOntoAJob) {
   ASSERT_TRUE(job.runPipeline());
   std::map<int, SeamPick> picks;
   int id = 0;
-  const SeamPick first{SeamPick::Kind::kSeed, {110, 250}, {}, 8};
+  const SeamPick first{SeamPick::Kind::kSeed, {110, 250}, {}, 8, {}};
   ASSERT_TRUE(job.addPick(first, &id));
   picks[id] = first;
-  const SeamPick second{SeamPick::Kind::kSeed, {154, 300}, {}, 8};
+  const SeamPick second{SeamPick::Kind::kSeed, {154, 300}, {}, 8, {}};
   ASSERT_TRUE(job.addPick(second, &id));
   ASSERT_TRUE(job.seams().remove(id));  // id 2 is skipped from now on
-  const SeamPick third{SeamPick::Kind::kSeed, {181, 265}, {}, 8};
+  const SeamPick third{SeamPick::Kind::kSeed, {181, 265}, {}, 8, {}};
   ASSERT_TRUE(job.addPick(third, &id));
   picks[id] = third;
   ASSERT_TRUE(job.seams().erase(cv::Rect(100, 240, 6, 6)));  // part of seam 1 erased
@@ -341,7 +348,7 @@ TEST(Project, BundledSampleProjectOpensAndRuns) {
   job.pipeline = project->pipeline;
   ASSERT_TRUE(job.runPipeline());
   EXPECT_TRUE(isBinaryImage(job.outputs().reference_edges));
-  ASSERT_TRUE(job.addPick({SeamPick::Kind::kSeed, {110, 250}, {}, project->click_radius}));
+  ASSERT_TRUE(job.addPick({SeamPick::Kind::kSeed, {110, 250}, {}, project->click_radius, {}}));
   ASSERT_TRUE(job.correspond(project->parameters));
   ASSERT_TRUE(job.computePaths(project->parameters));
   ASSERT_EQ(job.paths().size(), 1u);

@@ -59,4 +59,12 @@ Result<SeamCorrespondence> correspondDrawnSegment(const cv::Mat& reference_grey,
                                                   cv::Point2d start, cv::Point2d end, const MatchGeometry& geometry,
                                                   const EndpointMatchOptions& options = {});
 
+// A drawn polyline, vertex by vertex (each vertex on a feature), straight in 3D between them.
+// Errors: fewer than two vertices, two consecutive vertices equal, a vertex not matched
+// ("vertex K: ..."), vertices matched from different PSVS views.
+Result<SeamCorrespondence> correspondDrawnPolyline(const cv::Mat& reference_grey, const cv::Mat& other_grey,
+                                                   const std::vector<cv::Point2d>& vertices,
+                                                   const MatchGeometry& geometry,
+                                                   const EndpointMatchOptions& options = {});
+
 }  // namespace seampilot

@@ -54,13 +54,16 @@ struct JobRig {
 // Reads the rig files of `files` (no images). Errors name the file.
 Result<JobRig> readJobRig(const JobFiles& files);
 
-// A seam pick as the CLI's --seam / --area give it, in input-image pixels.
+// A seam pick as the CLI's --seam / --area / --line give it, in input-image pixels. A line is
+// drawn (it needs no edge): its end points must lie on features both views show, and are
+// matched by correlation (drawn_segment.h).
 struct SeamPick {
-  enum class Kind { kSeed, kArea };
+  enum class Kind { kSeed, kArea, kLine };
   Kind kind = Kind::kSeed;
-  cv::Point2d point;  // seed click, or the area's corner
+  cv::Point2d point;  // seed click, the area's corner, or the line's start
   cv::Size2d size;    // area only, both > 0
   int click_radius = 8;
+  cv::Point2d end;  // line only
 };
 
 // Parameters of the correspondence and the path (seed 000 §3 steps 6-7), as the CLI options.
@@ -134,7 +137,9 @@ class SeamJob {
   // An input-image pixel in the reference view (identity for a PSVS).
   [[nodiscard]] cv::Point2d viewFromInput(const cv::Point2d& pixel) const;
 
-  // Correspondence of every seam, in pick order. Needs a complete pipeline and a seam.
+  // Correspondence of every seam, in pick order. Needs a complete pipeline and a seam. Edge
+  // seams: correspondSeam. Drawn lines and polylines (straight between their points): their
+  // points matched by correlation, straight in 3D between them. Drawn arcs: an error.
   Status correspond(const PathParameters& parameters, const JobProgress& progress = {});
   // Paths from the correspondences (correspond() first, with the same parameters).
   Status computePaths(const PathParameters& parameters);
