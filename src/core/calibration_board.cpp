@@ -92,20 +92,20 @@ double meanAround(const cv::Mat& grey, cv::Point2f centre, int radius) {
   return cv::mean(grey(cv::Rect(x0 - radius, y0 - radius, 2 * radius + 1, 2 * radius + 1)))[0];
 }
 
-// See BoardDetection: the square outside corner 0 is dark.
+// See BoardDetection. The squares compared are the inner ones at the two ends of the grid
+// (always in the image, unlike the squares outside it); the one at corner 0 has the colour of
+// the square outside corner 0, and when COLS + ROWS is odd the two differ.
 void canonicalOrder(const cv::Mat& grey, std::vector<cv::Point2f>& corners, int cols, int rows) {
   const auto n = corners.size();
-  const cv::Point2f first = corners[0];
-  const cv::Point2f last = corners[n - 1];
-  bool reverse = first.x > last.x;
+  bool reverse = corners[0].x > corners[n - 1].x;
   if ((cols + rows) % 2 == 1 && cols > 1 && rows > 1) {
-    // Centres of the squares diagonally outside the two end corners, by extrapolation.
-    const cv::Point2f outside_first = first - 0.5f * (corners[1] - first) - 0.5f * (corners[cols] - first);
-    const cv::Point2f outside_last = last - 0.5f * (corners[n - 2] - last) - 0.5f * (corners[n - 1 - cols] - last);
-    const double step = cv::norm(corners[1] - first);
+    const auto c = static_cast<size_t>(cols);
+    const cv::Point2f inside_first = 0.25f * (corners[0] + corners[1] + corners[c] + corners[c + 1]);
+    const cv::Point2f inside_last = 0.25f * (corners[n - 1] + corners[n - 2] + corners[n - 1 - c] + corners[n - 2 - c]);
+    const double step = cv::norm(corners[1] - corners[0]);
     const int radius = std::max(1, static_cast<int>(step * 0.15));
-    const double a = meanAround(grey, outside_first, radius);
-    const double b = meanAround(grey, outside_last, radius);
+    const double a = meanAround(grey, inside_first, radius);
+    const double b = meanAround(grey, inside_last, radius);
     if (a >= 0 && b >= 0 && std::abs(a - b) > 10.0) reverse = a > b;
   }
   if (reverse) std::reverse(corners.begin(), corners.end());

@@ -133,6 +133,25 @@ TEST(BoardDetection, RenderedChessboardCornersWithinFiveHundredthsOfAPixel) {
   EXPECT_LE(std::sqrt(sum_squared / count), 0.05);
 }
 
+TEST(BoardDetection, NumbersTheCornersByTheBoardNotByTheImage) {
+  // The board turned upside down in the image: corner 0 is still the one next to the dark
+  // corner square, so a second camera seeing it the other way up numbers the corners alike.
+  const BoardSpec board = parseBoardSpec("chessboard:9x6:20").value();
+  const PinholeCamera camera = syntheticCamera();
+  const Eigen::Vector3d centre(board.gridWidthMm() / 2, board.gridHeightMm() / 2, 0);
+  for (double roll_deg : {0.0, 180.0, 100.0}) {
+    const Eigen::Matrix3d r = Eigen::AngleAxisd(degToRad(roll_deg), Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+                              Eigen::AngleAxisd(degToRad(15.0), Eigen::Vector3d::UnitX()).toRotationMatrix();
+    const Isometry3 pose = makeIsometry(r, Eigen::Vector3d(0, 0, 420) - r * centre);
+    auto detection = detectBoard(toGrey8(renderChessboard(board, camera, pose)), board);
+    ASSERT_TRUE(detection) << detection.message();
+    ASSERT_TRUE(detection->found) << roll_deg;
+    const auto truth = projectBoard(camera, pose, board);
+    EXPECT_LE(cv::norm(detection->image_points.front() - truth.front()), 0.2) << roll_deg;
+    EXPECT_LE(cv::norm(detection->image_points.back() - truth.back()), 0.2) << roll_deg;
+  }
+}
+
 TEST(BoardDetection, EmptyImageIsAnErrorAndAMissingBoardIsNotFound) {
   const BoardSpec board = parseBoardSpec("chessboard:9x6:20").value();
   auto empty = detectBoard(cv::Mat(), board);

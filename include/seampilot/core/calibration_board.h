@@ -65,9 +65,10 @@ struct BoardDetection {
   cv::Size image_size;
   std::vector<cv::Point2f> image_points;  // BoardSpec::objectPoints() order when found
   std::string method;                     // which detector found it ("classic", "sector-based", ...)
-  // Canonical orientation for chessboards: the square beyond corner 0 (outside the grid) is
-  // dark when the board's two far corners differ in colour, else corner 0 is left of the last.
-  // So two cameras of a rig number the corners alike.
+  // Canonical orientation for chessboards: when COLS + ROWS is odd (the grid's two end squares
+  // differ in colour), the square between corners 0, 1, COLS, COLS + 1 is the dark one (so is
+  // the square outside corner 0); else corner 0 is left of the last. So two cameras of a rig
+  // number the corners alike.
 };
 
 // An error only for an unusable image (empty, not 8- or 16-bit grey or BGR) or a spec that
