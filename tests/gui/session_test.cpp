@@ -323,6 +323,7 @@ TEST_F(Session, UserGuideScreenshots) {
   save(window.get(), QStringLiteral("guide_1_project_opened.png"));
   window->pipelineDock()->selectRow(2);
   save(window->dock(QStringLiteral("pipelineDock")), QStringLiteral("guide_2_pipeline_dock.png"));
+  window->pipelineDock()->selectRow(1);  // the smoothed grey image: a histogram worth reading
   window->dock(QStringLiteral("histogramDock"))->raise();
   save(window->dock(QStringLiteral("histogramDock")), QStringLiteral("guide_2_histogram.png"));
   window->dock(QStringLiteral("edgePickerDock"))->raise();
