@@ -215,6 +215,17 @@ const JobPipelineOutputs& SeamJob::outputs() const {
   return outputs_ ? *outputs_ : kNone;
 }
 
+void SeamJob::keepOutputsBefore(std::size_t step) {
+  if (!outputs_) return;
+  auto outputs = std::make_shared<JobPipelineOutputs>();
+  outputs->reference = outputs_->reference;
+  outputs->other = outputs_->other;
+  if (outputs->reference.size() > step + 1) outputs->reference.resize(step + 1);
+  if (outputs->other.size() > step + 1) outputs->other.resize(step + 1);
+  outputs_ = std::move(outputs);
+  clearResults();
+}
+
 Status SeamJob::runPipeline(const JobProgress& progress) {
   SP_CHECK(inputs_ != nullptr, "SeamJob::runPipeline() before loadInputs()");
   auto outputs = std::make_shared<JobPipelineOutputs>();

@@ -632,9 +632,14 @@ bool MainWindow::pickArea(const QRect& area) {
 }
 
 bool MainWindow::drawLine(QPoint from, QPoint to) {
-  return editSeams(tr("Line seam"), [&](SeamSet& seams) {
-    return seams.addLine(cv::Point(from.x(), from.y()), cv::Point(to.x(), to.y()));
-  });
+  SeamPick pick;
+  pick.kind = SeamPick::Kind::kLine;
+  pick.point = {static_cast<double>(from.x()), static_cast<double>(from.y())};
+  pick.end = {static_cast<double>(to.x()), static_cast<double>(to.y())};
+  return editSeams(
+      tr("Line seam from (%1, %2) to (%3, %4)").arg(from.x()).arg(from.y()).arg(to.x()).arg(to.y()),
+      [&](SeamSet& seams) { return seams.addLine(cv::Point(from.x(), from.y()), cv::Point(to.x(), to.y())); },
+      job_.hasInputs() && job_.inputs().psvs() ? std::optional<SeamPick>(pick) : std::nullopt);
 }
 
 bool MainWindow::drawPolyline(const QVector<QPoint>& points) {
@@ -672,10 +677,19 @@ bool MainWindow::clearSeams() {
 // ---- pipeline ----
 
 void MainWindow::applyPipeline(const Pipeline& pipeline) {
+  // Outputs from the first changed step on no longer match: keep those before it.
+  std::size_t first_changed = 0;
+  while (first_changed < pipeline.steps.size() && first_changed < job_.pipeline.steps.size() &&
+         pipeline.steps[first_changed] == job_.pipeline.steps[first_changed])
+    ++first_changed;
   job_.pipeline = pipeline;
+  job_.keepOutputsBefore(first_changed);
+  results_.clear();
   pipeline_dock_->setPipeline(pipeline);
-  // Outputs beyond the first changed step no longer match; keep the input only.
-  pipeline_dock_->setOutputsAvailable(job_.hasInputs() ? 1 : 0);
+  pipeline_dock_->setOutputsAvailable(static_cast<int>(job_.outputs().reference.size()));
+  showCurrentImage();
+  refreshSeams();
+  refreshResults();
   setModified(true);
   if (pipeline_dock_->autoRun() && job_.hasInputs() && !isBusy()) runPipeline();
 }

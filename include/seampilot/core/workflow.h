@@ -126,6 +126,9 @@ class SeamJob {
   // must exist (index <= outputs().reference.size() - 1); later outputs are dropped.
   Status runPipelineStep(std::size_t index, const JobProgress& progress = {});
   [[nodiscard]] const JobPipelineOutputs& outputs() const;
+  // After an edit of pipeline step `step` (0-based) and later: keeps outputs[0..step] (the input
+  // and the outputs of the unchanged steps before it), drops the rest, the edges and results.
+  void keepOutputsBefore(std::size_t step);
   [[nodiscard]] bool pipelineComplete() const { return outputs_ && outputs_->complete(pipeline); }
 
   // Seams live on the reference view's edge image (rectified left / complex).
