@@ -98,9 +98,9 @@ struct RowWorkspace {
   std::vector<std::int16_t> incoming;           // horizontal sums of the row entering the vertical window
 
   RowWorkspace(int w, int disparities, int r) : width(w), radius(r) {
-    // At least one padding lane (always impossible) so that the d +- 1 neighbours of the
-    // first and last real disparity read an impossible cell.
-    lanes_total = (disparities + kLanes) / kLanes * kLanes;
+    // Disparities padded to whole vectors; the d +- 1 neighbours beyond the first and last
+    // lane are masked in matchRow.
+    lanes_total = (disparities + kLanes - 1) / kLanes * kLanes;
     const std::size_t cells = std::size_t(w) * lanes_total;
     table_stride = std::size_t(w + lanes_total + 2 * kLanes);
     tables.assign(12 * table_stride, 0);
@@ -266,6 +266,12 @@ void matchRow(int disparities, int occlusion_penalty, int match_reward, int slan
   const v_int16x8 zero = cv::v_setzero_s16();
   const v_int16x8 infinity = cv::v_setall_s16(kInf);
   const std::int16_t* invalid = ws.invalid.data();
+  alignas(16) std::int16_t mask[kLanes] = {};
+  mask[0] = kInf;
+  const v_int16x8 first_lane_mask = cv::v_load(mask);
+  mask[0] = 0;
+  mask[kLanes - 1] = kInf;
+  const v_int16x8 last_lane_mask = cv::v_load(mask);
 
   // Column 0: only (0, 0) matches; the gap state (0, 0) is the left border (free).
   std::fill(ws.g_prev.begin(), ws.g_prev.end(), kInf);
@@ -318,8 +324,10 @@ void matchRow(int disparities, int occlusion_penalty, int match_reward, int slan
       const v_int16x8 gap_previous = cv::v_load(g_prev + d - 1);  // G[x - 1][d - 1]
       const v_int16x8 from_gap = gap_previous + gap_end_penalty;
       const v_int16x8 from_right = cv::v_load(ws.suffix.data() + d + 1) + occlusion;
-      const v_int16x8 from_lower = cv::v_load(m_previous + d - 1);
-      const v_int16x8 from_higher = cv::v_load(m_previous + d + 1);
+      v_int16x8 from_lower = cv::v_load(m_previous + d - 1);
+      v_int16x8 from_higher = cv::v_load(m_previous + d + 1);
+      if (d == 0) from_lower = from_lower + first_lane_mask;             // no disparity -1
+      if (d == lt - kLanes) from_higher = from_higher + last_lane_mask;  // nor lanes_total
       const v_int16x8 slant_from_higher = from_higher < from_lower;
       const v_int16x8 from_slant = cv::v_min(from_lower, from_higher) + slant;
       const v_int16x8 use_gap = from_gap < from_match;
