@@ -1,6 +1,8 @@
 #include "seampilot/core/path_io.h"
 
 #include <Eigen/Geometry>
+#include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -23,10 +25,13 @@ double deg(double radians) {
   return radToDeg(radians);
 }
 
+// std::to_chars: exactly rounded like printf("%.*f"), without printf's positional-argument
+// path (the text writer's hot spot: ~3,000 instructions a number with snprintf).
 std::string fixed(double value, int decimals) {
   char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, value);
-  return buffer;
+  const auto [end, error] = std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::fixed, decimals);
+  if (error != std::errc()) return std::isnan(value) ? "nan" : (value > 0 ? "inf" : "-inf");
+  return std::string(buffer, end);
 }
 }  // namespace
 
