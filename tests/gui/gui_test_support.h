@@ -60,6 +60,10 @@ class GuiTest : public ::testing::Test {
  protected:
   void SetUp() override {
     application();
+    // Settings of this test only (ctest runs tests in parallel processes).
+    const QString settings = QString::fromStdString((seampilot::test::tempDir() / "settings").string());
+    QSettings::setPath(QSettings::NativeFormat, QSettings::UserScope, settings);
+    QSettings::setPath(QSettings::IniFormat, QSettings::UserScope, settings);
     QSettings().clear();
   }
   std::unique_ptr<MainWindow> makeWindow() {

@@ -8,7 +8,9 @@
 #include <QProcess>
 #include <QPushButton>
 #include <QTableWidget>
+#include <QThread>
 #include <QToolButton>
+#include <ctime>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -47,6 +49,12 @@ void clickPixel(ImageView* view, QPointF pixel) {
   view->zoomBy(2.0);
   view->centerOn(pixel);
   QTest::mouseClick(view->viewport(), Qt::LeftButton, Qt::NoModifier, view->viewportPointOf(pixel));
+}
+
+double guiThreadCpuMs() {
+  timespec now{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
+  return static_cast<double>(now.tv_sec) * 1e3 + static_cast<double>(now.tv_nsec) / 1e6;
 }
 
 class OperatorFlow : public test::GuiTest {};
@@ -189,16 +197,23 @@ TEST_F(OperatorFlow, LongWorkRunsOffTheGuiThreadAndCanBeCancelled) {
   window->pipelineDock()->setPipeline(slow);
   Q_EMIT window->pipelineDock()->pipelineEdited(slow, QStringLiteral("slow pipeline"));
   ASSERT_EQ(window->job().pipeline.steps.size(), slow.steps.size());
-  QElapsedTimer timer;
-  timer.start();
+  // The GUI thread's own CPU time (not wall time, which a loaded machine stretches): starting the
+  // work and every event-loop pass while the worker runs stay under 50 ms.
+  const double started = guiThreadCpuMs();
   ASSERT_TRUE(window->runPipeline());
-  EXPECT_LT(timer.elapsed(), 50) << "starting the work blocked the GUI thread";
+  EXPECT_LT(guiThreadCpuMs() - started, 50.0) << "starting the work blocked the GUI thread";
   EXPECT_TRUE(window->isBusy());
-  // The GUI keeps answering while the worker runs: events are processed in small slices.
-  QElapsedTimer slice;
-  slice.start();
-  QTest::qWait(1);
-  EXPECT_LT(slice.elapsed(), 50);
+  QElapsedTimer running;
+  running.start();
+  double worst_pass_ms = 0;
+  while (running.elapsed() < 300) {
+    const double before = guiThreadCpuMs();
+    QCoreApplication::processEvents(QEventLoop::AllEvents, 20);
+    worst_pass_ms = std::max(worst_pass_ms, guiThreadCpuMs() - before);
+    QThread::msleep(5);
+  }
+  EXPECT_TRUE(window->isBusy()) << "the work ended before the GUI thread was measured";
+  EXPECT_LT(worst_pass_ms, 50.0);
   window->cancelWork();
   ASSERT_TRUE(test::waitIdle(*window));
   EXPECT_TRUE(window->lastError().contains(QStringLiteral("cancelled"))) << window->lastError().toStdString();

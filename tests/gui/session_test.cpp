@@ -236,6 +236,22 @@ TEST_F(Session, RecoveryAfterASimulatedCrash) {
   EXPECT_FALSE(offered);
 }
 
+TEST_F(Session, OpenedProjectsAreInTheRecentMenu) {
+  auto window = openSample();
+  auto* recent = window->findChild<QMenu*>(QStringLiteral("menuRecent"));
+  ASSERT_NE(recent, nullptr);
+  ASSERT_EQ(recent->actions().size(), 1);
+  EXPECT_EQ(recent->actions()[0]->toolTip(), QFileInfo(qPath(samplesDir() / "sample.seampilot")).absoluteFilePath());
+  // A new window lists it too, and its entry opens it.
+  auto second = makeWindow();
+  auto* second_recent = second->findChild<QMenu*>(QStringLiteral("menuRecent"));
+  ASSERT_EQ(second_recent->actions().size(), 1);
+  second_recent->actions()[0]->trigger();
+  ASSERT_TRUE(test::waitIdle(*second));
+  EXPECT_TRUE(second->job().pipelineComplete());
+  EXPECT_EQ(QFileInfo(second->projectFile()).fileName(), QStringLiteral("sample.seampilot"));
+}
+
 TEST_F(Session, DockLayoutIsRememberedInSettings) {
   {
     auto window = makeWindow();
