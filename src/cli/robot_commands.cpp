@@ -12,6 +12,7 @@
 #include "seampilot/robot/alter_client.h"
 #include "seampilot/robot/puma_kinematics.h"
 #include "seampilot/robot/puma_simulator.h"
+#include "seampilot/robot/safety_config.h"
 #include "seampilot/robot/transport.h"
 
 namespace seampilot::cli {
@@ -33,6 +34,7 @@ struct ConnectionArguments {
   std::string missed = "fault";
   int fault_after = 3;
   std::string config;
+  std::string safety;
   std::string sim_log;
   double timeout_s = 5.0;
 };
@@ -55,6 +57,8 @@ void addConnectionOptions(CLI::App* command, ConnectionArguments& a) {
   command->add_option("--fault-after", a.fault_after, "consecutive misses that fault with --missed-policy fault")
       ->capture_default_str();
   command->add_option("--config", a.config, "PUMA configuration file (geometry, joint limits; docs/robot.md)");
+  command->add_option("--safety", a.safety,
+                      "safety envelope limits file (workspace box, step, speed, watchdog; config/robot/safety.conf)");
   command->add_option("--sim-log", a.sim_log, "with --simulator: write the executed trajectory to this file");
   command->add_option("--timeout", a.timeout_s, "seconds to wait for the controller at start-up")
       ->capture_default_str();
@@ -81,6 +85,11 @@ class Connection {
     session.cycle_period = fromSeconds(a.cycle_ms / 1e3);
     session.missed = {*kind, a.fault_after};
     session.connect_timeout = fromSeconds(a.timeout_s);
+    if (!a.safety.empty()) {
+      auto limits = loadSafetyLimits(a.safety);
+      if (!limits) return limits.status();
+      session.safety = *limits;
+    }
     if (Status valid = session.check(); !valid) throw UsageError(valid.message());
     connection->session_ = session;
     Transport* transport = nullptr;

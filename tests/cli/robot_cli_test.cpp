@@ -68,6 +68,23 @@ TEST(RobotCli, JogInTheToolFrame) {
   EXPECT_THAT(run.out, HasSubstr("controller missed 0"));
 }
 
+// --safety: a workspace box whose floor is at z = 8 mm; the flange starts at z = 13.652 mm.
+// A 10 mm jog down would leave the box: the envelope stops it, the robot stays inside.
+TEST(RobotCli, SafetyFileBoundsTheJog) {
+  const auto limits = test::tempDir() / "safety.conf";
+  {
+    std::ofstream file(limits);
+    file << "workspace_min -1400 -1400 8\nworkspace_max 1400 1400 1500\n";
+  }
+  const CliRun run = cli(
+      {"jog", "--simulator", "--fast", "--frame", "tool", "--dz", "10", "--speed", "40", "--safety", limits.string()});
+  EXPECT_NE(run.code, 0) << run.out;
+  EXPECT_THAT(run.err + run.out, HasSubstr("workspace"));
+  const CliRun bad = cli({"pose", "--simulator", "--fast", "--safety", (test::tempDir() / "none.conf").string()});
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_THAT(bad.err, HasSubstr("none.conf"));
+}
+
 TEST(RobotCli, SendStreamsThePathAndLogsTheTrajectory) {
   const auto path = writeFile("seam.txt", kSeam);
   const auto log = test::tempDir() / "executed.txt";
