@@ -46,6 +46,7 @@ if(SEAMPILOT_GUI_ENABLED)
   set(CMAKE_AUTOUIC_SEARCH_PATHS "${CMAKE_CURRENT_SOURCE_DIR}/ui")
 endif()
 
+include(GNUInstallDirs)  # before the targets: their install() rules use CMAKE_INSTALL_*DIR
 add_subdirectory(src)
 
 if(SEAMPILOT_TESTS_ENABLED)
@@ -55,6 +56,5 @@ if(SEAMPILOT_TESTS_ENABLED)
 endif()
 
 # ---- Install ----
-include(GNUInstallDirs)
 install(DIRECTORY config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/seampilot/config)
 install(DIRECTORY resources/samples/ DESTINATION ${CMAKE_INSTALL_DATADIR}/seampilot/samples)
