@@ -242,5 +242,78 @@ TEST(CalibrationDialog, CancelStopsTheWorkerAndKeepsNoHalfResult) {
   EXPECT_TRUE(dialog.lastMessage().contains(QStringLiteral("cancelled"))) << dialog.lastMessage().toStdString();
 }
 
+// The verdict's thresholds (docs/calibration.md, GUI) on made-up results.
+IntrinsicsCalibration madeUpCamera(double rms, double cells) {
+  IntrinsicsCalibration c;
+  c.rms_px = rms;
+  c.camera.width = 640;
+  c.camera.height = 480;
+  c.camera.fx = c.camera.fy = 530.0;
+  c.std_deviations.assign(18, 0.0);
+  c.std_deviations[0] = 1.0;
+  c.coverage.grid_cols = 8;
+  c.coverage.grid_rows = 6;
+  c.coverage.cell_fraction = cells;
+  for (int i = 0; i < 10; ++i) {
+    c.view_names.push_back(QStringLiteral("v%1.png").arg(i).toStdString());  // (GCC 12 -Wrestrict on "v" + ...)
+    c.per_view_rms_px.push_back(rms);
+  }
+  return c;
+}
+
+bool anyReasonContains(const CalibrationQuality& quality, const char* text) {
+  for (const QString& reason : quality.reasons) {
+    if (reason.contains(QString::fromLatin1(text))) return true;
+  }
+  return false;
+}
+
+TEST(CalibrationQuality, ThresholdsGiveGoodMarginalAndBadWithTheReason) {
+  using Level = CalibrationQuality::Level;
+  EXPECT_EQ(judgeIntrinsics(madeUpCamera(0.3, 0.7)).level, Level::kGood);
+  EXPECT_TRUE(judgeIntrinsics(madeUpCamera(0.3, 0.7)).reasons.isEmpty());
+
+  const CalibrationQuality rms_marginal = judgeIntrinsics(madeUpCamera(0.7, 0.7));
+  EXPECT_EQ(rms_marginal.level, Level::kMarginal);
+  EXPECT_TRUE(anyReasonContains(rms_marginal, "0.700 px"));
+  EXPECT_EQ(judgeIntrinsics(madeUpCamera(1.2, 0.7)).level, Level::kBad);
+
+  const CalibrationQuality sparse = judgeIntrinsics(madeUpCamera(0.3, 0.4));
+  EXPECT_EQ(sparse.level, Level::kMarginal);
+  EXPECT_TRUE(anyReasonContains(sparse, "40 %"));
+  EXPECT_EQ(judgeIntrinsics(madeUpCamera(0.3, 0.2)).level, Level::kBad);
+
+  IntrinsicsCalibration outlier = madeUpCamera(0.3, 0.7);
+  outlier.per_view_rms_px[4] = 0.9;
+  const CalibrationQuality one_bad_view = judgeIntrinsics(outlier);
+  EXPECT_EQ(one_bad_view.level, Level::kMarginal);
+  EXPECT_TRUE(anyReasonContains(one_bad_view, "v4.png"));
+  EXPECT_FALSE(anyReasonContains(one_bad_view, "v3.png"));
+
+  IntrinsicsCalibration uncertain = madeUpCamera(0.3, 0.7);
+  uncertain.std_deviations[0] = 8.0;  // 1.5 % of fx
+  EXPECT_EQ(judgeIntrinsics(uncertain).level, Level::kMarginal);
+  EXPECT_TRUE(anyReasonContains(judgeIntrinsics(uncertain), "fx"));
+
+  StereoCalibration stereo;
+  stereo.left_mono = stereo.right_mono = madeUpCamera(0.2, 0.7);
+  stereo.mono_rms_px = 0.2;
+  stereo.rms_px = 0.22;
+  stereo.average_epipolar_error_px = 0.2;
+  for (int i = 0; i < 10; ++i)
+    stereo.pairs.push_back({QStringLiteral("p%1").arg(i).toStdString(), 0.22, 0.22, 0.2, 0.1, 0.5});
+  EXPECT_EQ(judgeStereo(stereo).level, Level::kGood)
+      << judgeStereo(stereo).reasons.join(QLatin1Char('\n')).toStdString();
+  stereo.average_epipolar_error_px = 1.4;
+  EXPECT_EQ(judgeStereo(stereo).level, Level::kBad);
+  EXPECT_TRUE(anyReasonContains(judgeStereo(stereo), "epipolar"));
+  stereo.average_epipolar_error_px = 0.2;
+  stereo.rms_px = 0.4;  // 2 x the mono RMS: the core's explanation is passed on
+  stereo.explanation = {"pair p7 moved"};
+  const CalibrationQuality explained = judgeStereo(stereo);
+  EXPECT_EQ(explained.level, Level::kMarginal);
+  EXPECT_TRUE(anyReasonContains(explained, "pair p7 moved"));
+}
+
 }  // namespace
 }  // namespace seampilot::gui
