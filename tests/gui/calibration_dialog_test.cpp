@@ -112,13 +112,16 @@ TEST(CalibrationDialog, StereoOnTheRealSetShowsTheCoreResultDropsAViewAndSaves) 
   }
   EXPECT_TRUE(dialog.qualityText().contains(quality.word()));
 
-  // Screenshot (also the documentation's picture).
+  // Screenshot: under the test's folder, and into SEAMPILOT_SCREENSHOT_DIR when set (the
+  // documentation's picture is taken that way; tests never write into the source tree).
   dialog.selectView(0);
   QApplication::processEvents();
   const QPixmap shot = dialog.grab();
   EXPECT_TRUE(shot.save(qPath(tempDir() / "calibration_dialog.png")));
-  fs::create_directories(seampilot::test::sourceDir() / "docs/images");
-  EXPECT_TRUE(shot.save(qPath(seampilot::test::sourceDir() / "docs/images/calibration_dialog.png")));
+  if (const QByteArray extra = qgetenv("SEAMPILOT_SCREENSHOT_DIR"); !extra.isEmpty()) {
+    fs::create_directories(fs::path(extra.toStdString()));
+    EXPECT_TRUE(shot.save(qPath(fs::path(extra.toStdString()) / "calibration_dialog.png")));
+  }
 
   // Save: the files of seampilot-cli calibrate stereo.
   const fs::path out = tempDir() / "rig";
