@@ -15,6 +15,10 @@ elseif(SEAMPILOT_TSAN_ENABLED)
   target_compile_options(seampilot_sanitizers INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
   target_link_options(seampilot_sanitizers INTERFACE -fsanitize=thread)
 endif()
+# libFuzzer coverage in the libraries too (the fuzz targets themselves link -fsanitize=fuzzer).
+if(SEAMPILOT_FUZZING_ENABLED)
+  target_compile_options(seampilot_sanitizers INTERFACE -fsanitize=fuzzer-no-link)
+endif()
 
 # seampilot_add_library(NAME SOURCES... [LINK libs...])
 function(seampilot_add_library name)

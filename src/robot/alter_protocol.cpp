@@ -84,8 +84,10 @@ class Writer {
   }
   void fixed(double value, double step, const char* field) {
     const double scaled = std::round(value / step);
-    SP_CHECK(std::isfinite(scaled) && std::abs(scaled) <= std::numeric_limits<std::int32_t>::max(), "ALTER field ",
-             field, " = ", value, " does not fit the wire format");
+    // Both ends of the int32 range: INT32_MIN decodes, so it must encode (fuzz finding).
+    SP_CHECK(std::isfinite(scaled) && scaled >= std::numeric_limits<std::int32_t>::min() &&
+                 scaled <= std::numeric_limits<std::int32_t>::max(),
+             "ALTER field ", field, " = ", value, " does not fit the wire format");
     u32(static_cast<std::uint32_t>(static_cast<std::int32_t>(scaled)));
   }
   Bytes take() { return std::move(bytes_); }
