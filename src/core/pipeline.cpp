@@ -679,7 +679,9 @@ Status validateStep(const PipelineStep& step, std::size_t index) {
     return Status::error(stepPrefix(index, "") + "unknown op '" + step.op + "' (known ops: " + knownOps() + ")");
   }
   const std::string prefix = stepPrefix(index, step.op);
-  for (const auto& [name, value] : step.params) {
+  for (const auto& entry : step.params) {
+    const std::string& name = entry.first;  // not a structured binding: clang 14 cannot capture those
+    const double value = entry.second;
     const auto& params = op->info.parameters;
     const auto it = std::find_if(params.begin(), params.end(), [&](const OpParameter& p) { return p.name == name; });
     if (it == params.end()) {
@@ -1077,6 +1079,9 @@ Result<Pipeline> Pipeline::load(const std::filesystem::path& file) {
     pipeline = parsePipeline(storage, name);
   } catch (const cv::Exception& e) {
     return Status::error(name + ": not valid YAML: " + describeParseError(e, line_offset));
+  } catch (const std::exception& e) {
+    // OpenCV's parser also lets std::length_error out of some corrupt files (fuzz finding).
+    return Status::error(name + ": not valid YAML (" + e.what() + ")");
   }
   if (!pipeline) return pipeline;
   if (Status status = pipeline->validate(); !status) return Status::error(name + ": " + status.message());

@@ -3,9 +3,11 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <limits>
 #include <opencv2/core/eigen.hpp>
 #include <set>
+#include <string_view>
 
 #include "seampilot/core/atomic_file.h"
 
@@ -60,11 +62,47 @@ std::string formatNumber(double value) {
   return buffer;
 }
 
+namespace {
+
+// OpenCV 4.6's YAML parser never returns (fuzz finding, 100% CPU) on a file whose first key is
+// indented and a later line is indented less, e.g. " a: 1\nb,\n-". Such files are not valid
+// for SeamPilot anyway: report the line instead of parsing. Returns "" when the text is fine.
+std::string rootIndentProblem(const std::string& text) {
+  std::size_t root_indent = std::string::npos;
+  int root_line = 0, line_number = 0;
+  for (std::size_t begin = 0; begin < text.size();) {
+    std::size_t end = text.find('\n', begin);
+    if (end == std::string::npos) end = text.size();
+    const std::string_view line(text.data() + begin, end - begin);
+    begin = end + 1;
+    ++line_number;
+    const std::size_t indent = line.find_first_not_of(" \t\r");
+    if (indent == std::string_view::npos || line[indent] == '#' || line[indent] == '%') continue;
+    if (line.substr(indent, 3) == "---" || line.substr(indent, 3) == "...") continue;
+    if (root_indent == std::string::npos) {
+      root_indent = indent;
+      root_line = line_number;
+      if (root_indent == 0) return {};  // the usual layout: nothing to check
+    } else if (indent < root_indent) {
+      return detail::concat("line ", line_number, " is indented less than the first key (line ", root_line, ")");
+    }
+  }
+  return {};
+}
+
+}  // namespace
+
 Result<YamlReader> YamlReader::open(const std::filesystem::path& file) {
   std::error_code error;
   if (!std::filesystem::exists(file, error)) return Status::error(file.string() + ": file does not exist");
   if (!std::filesystem::is_regular_file(file, error)) return Status::error(file.string() + ": not a regular file");
   if (std::filesystem::file_size(file, error) == 0 && !error) return Status::error(file.string() + ": file is empty");
+  {
+    std::ifstream in(file, std::ios::binary);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (const std::string problem = rootIndentProblem(text); !problem.empty())
+      return Status::error(file.string() + ": not a readable YAML file: " + problem);
+  }
   auto storage = std::make_shared<cv::FileStorage>();
   try {
     if (!storage->open(file.string(), cv::FileStorage::READ) || !storage->isOpened()) {
@@ -72,6 +110,9 @@ Result<YamlReader> YamlReader::open(const std::filesystem::path& file) {
     }
   } catch (const cv::Exception& e) {
     return Status::error(file.string() + ": not a readable YAML file: " + describeCvException(e));
+  } catch (const std::exception& e) {
+    // OpenCV's parser also lets std::length_error out of some corrupt files (fuzz finding).
+    return Status::error(file.string() + ": not a readable YAML file (" + e.what() + ")");
   }
   const cv::FileNode root = storage->root();
   if (!root.isMap())
@@ -290,20 +331,18 @@ Result<Isometry3> YamlReader::readRigidTransform(const std::string& key, double 
 }
 
 Status writeYamlFile(const std::filesystem::path& target, const std::function<Status(cv::FileStorage&)>& write) {
-  return writeFileAtomically(target, [&](const std::filesystem::path& temporary) -> Status {
-    try {
-      cv::FileStorage storage;
-      if (!storage.open(temporary.string(), cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML) ||
-          !storage.isOpened()) {
-        return Status::error(target.string() + ": cannot open for writing (is the folder writable?)");
-      }
-      if (Status status = write(storage); !status) return status;
-      storage.release();
-    } catch (const cv::Exception& e) {
-      return Status::error(target.string() + ": cannot write: " + describeCvException(e));
-    }
-    return Status::ok();
-  });
+  // Into memory first: cv::FileStorage ignores write errors, so writing the file itself would
+  // rename a truncated file over the old one on a full disk. writeTextFileAtomically checks.
+  std::string text;
+  try {
+    cv::FileStorage storage(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
+    if (!storage.isOpened()) return Status::error(target.string() + ": cannot start the YAML text");
+    if (Status status = write(storage); !status) return status;
+    text = storage.releaseAndGetString();
+  } catch (const cv::Exception& e) {
+    return Status::error(target.string() + ": cannot write: " + describeCvException(e));
+  }
+  return writeTextFileAtomically(target, text);
 }
 
 cv::Mat toCvMat(const Eigen::MatrixXd& matrix) {

@@ -1,0 +1,18 @@
+steps:
+  - { op: grayscale }
+  - { op: mean }
+  - { op: median }
+  - { op: gaussian }
+  - { op: equalize }
+  - { op: threshold }
+  - { op: otsu }
+  - { op:Úadaptive }
+  - { op: roberts }
+  - { op: sobel }
+  - { op: prewitt }
+  - { op: lapp: dilate }
+  - { op: erode }
+  - {  :poclose }
+  - { op: thin }
+  - { op: invert }
+  - { op: channel }

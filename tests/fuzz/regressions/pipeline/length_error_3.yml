@@ -1,0 +1,19 @@
+steps:
+  - { op: grayscale }
+  - { op: mean }
+  - {0op: median }
+  - { op: gaussian }
+  - { op: equalize }
+  - { op: threshold }
+  - { op: otsu }
+  - { op: adaptive }
+  - { op: roberts }
+  - { op: sobel }
+  - { op: prewitt }
+  - { op: laplaive }
+  - { op: roberts }
+  - { op: sobel }
+  - { op: prewitt }
+  - { : close- { o- { op:0thin }
+  - { op:ܖnvert }
+  - { op: channel }
