@@ -8,6 +8,8 @@
 #include <QFileDialog>
 #include <QFileInfo>
 #include <QLabel>
+#include <QMenu>
+#include <QMenuBar>
 #include <QMessageBox>
 #include <QMimeData>
 #include <QProgressBar>
@@ -26,6 +28,7 @@
 #include "seampilot/core/atomic_file.h"
 #include "seampilot/core/path_io.h"
 #include "seampilot/core/rig_io.h"
+#include "seampilot/gui/calibration_dialog.h"
 #include "seampilot/gui/capture_selector.h"
 #include "seampilot/gui/edge_picker_dock.h"
 #include "seampilot/gui/histogram_view.h"
@@ -263,6 +266,19 @@ void MainWindow::connectActions() {
     QMessageBox::about(this, tr("About SeamPilot"),
                        tr("SeamPilot %1: from stereo or PSVS images of weld seams to PUMA 761 robot paths.")
                            .arg(QStringLiteral("0.1.0")));
+  });
+
+  // Tools: the technician's calibration (the dialog works on its own thread and files).
+  QMenu* tools = new QMenu(tr("&Tools"), this);
+  tools->setObjectName(QStringLiteral("menuTools"));
+  menuBar()->insertMenu(ui_->menuHelp->menuAction(), tools);
+  QAction* calibrate = tools->addAction(tr("&Calibrate cameras..."));
+  calibrate->setObjectName(QStringLiteral("actionCalibrate"));
+  calibrate->setToolTip(tr("Camera intrinsics or a stereo rig from chessboard images, with per-view errors"));
+  connect(calibrate, &QAction::triggered, this, [this] {
+    auto* dialog = new CalibrationDialog(this);
+    dialog->setAttribute(Qt::WA_DeleteOnClose);
+    dialog->show();
   });
 
   // Image view and picking.

@@ -15,6 +15,7 @@
 
 #include "gui_test_support.h"
 #include "seampilot/core/project.h"
+#include "seampilot/gui/calibration_dialog.h"
 #include "seampilot/gui/edge_picker_dock.h"
 #include "seampilot/gui/image_view.h"
 #include "seampilot/gui/path_dock.h"
@@ -381,6 +382,20 @@ TEST_F(Session, ImageWithoutAProjectIsShownAndAnUnreadableFileIsAMessage) {
   EXPECT_FALSE(window->openImage(QStringLiteral("/nonexistent/image.png")));
   EXPECT_TRUE(window->lastError().contains(QStringLiteral("Cannot read")));
   EXPECT_FALSE(window->runPipeline());
+}
+
+// The technician reaches the calibration dialog from the Tools menu.
+TEST_F(Session, ToolsMenuOpensTheCalibrationDialog) {
+  auto window = makeWindow();
+  QAction* calibrate = window->findChild<QAction*>(QStringLiteral("actionCalibrate"));
+  ASSERT_NE(calibrate, nullptr);
+  EXPECT_FALSE(calibrate->toolTip().isEmpty());
+  calibrate->trigger();
+  QApplication::processEvents();
+  const auto dialogs = window->findChildren<CalibrationDialog*>();
+  ASSERT_EQ(dialogs.size(), 1);
+  EXPECT_TRUE(dialogs.front()->isVisible());
+  dialogs.front()->close();
 }
 
 }  // namespace
