@@ -14,6 +14,12 @@ const char* viewRoleName(ViewRole role) {
   return role == ViewRole::kLeft ? "left" : "right";
 }
 
+std::vector<ViewRole> candidateRoles(const MatchGeometry& geometry, std::optional<ViewRole> asked) {
+  if (asked) return {*asked};
+  if (geometry.sharedImage()) return {ViewRole::kLeft, ViewRole::kRight};
+  return {ViewRole::kLeft};
+}
+
 size_t SeamCorrespondence::pointCount() const {
   size_t count = 0;
   for (const auto& polyline : polylines) count += polyline.size();
@@ -434,14 +440,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
   centroid /= static_cast<double>(seam_pixels.size());
 
   // Candidate roles and their offset ranges (with a margin for the spread of the seam).
-  std::vector<ViewRole> roles;
-  if (options.reference_role) {
-    roles.push_back(*options.reference_role);
-  } else if (geometry.sharedImage()) {
-    roles = {ViewRole::kLeft, ViewRole::kRight};
-  } else {
-    roles.push_back(ViewRole::kLeft);
-  }
+  const std::vector<ViewRole> roles = candidateRoles(geometry, options.reference_role);
   double global_low = std::numeric_limits<double>::infinity(), global_high = -global_low;
   std::vector<std::pair<double, double>> ranges;
   for (ViewRole role : roles) {

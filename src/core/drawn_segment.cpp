@@ -121,14 +121,7 @@ Result<EndpointMatch> matchEndpoint(const cv::Mat& reference_grey, const cv::Mat
   }
   const cv::Mat reference = asFloat(reference_grey);
   const cv::Mat other = geometry.sharedImage() ? reference : asFloat(other_grey);
-  std::vector<ViewRole> roles;
-  if (options.reference_role) {
-    roles.push_back(*options.reference_role);
-  } else if (geometry.sharedImage()) {
-    roles = {ViewRole::kLeft, ViewRole::kRight};
-  } else {
-    roles.push_back(ViewRole::kLeft);
-  }
+  const std::vector<ViewRole> roles = candidateRoles(geometry, options.reference_role);
   std::optional<EndpointMatch> best;
   std::string why;
   for (ViewRole role : roles) {

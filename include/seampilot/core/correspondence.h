@@ -105,6 +105,10 @@ class RectifiedStereoGeometry final : public MatchGeometry {
   DepthRange range_;
 };
 
+// The view roles a match is tried in: the one asked for; else both for a shared (PSVS) image,
+// where either copy may be the one picked; else the left camera.
+std::vector<ViewRole> candidateRoles(const MatchGeometry& geometry, std::optional<ViewRole> asked);
+
 // The images the correspondence reads. For a PSVS, left and right are the same complex
 // image. Edge images: 8-bit, non-zero = edge. Grey: 8-bit or 32-bit float, one channel.
 struct ViewImages {
