@@ -82,7 +82,9 @@ class VideoCaptureSource final : public FrameSource {
           opened = capture_.open(spec_.location, cv::CAP_IMAGES);
           break;
         default:
-          if (!fs::exists(spec_.location)) return Status::error(describe() + ": no such file");
+          // With an error code: a symlink loop or an unreadable folder must not throw (battery finding).
+          if (std::error_code missing; !fs::exists(spec_.location, missing))
+            return Status::error(describe() + ": " + (missing ? missing.message() : std::string("no such file")));
           opened = capture_.open(spec_.location, cv::CAP_ANY);
           break;
       }
