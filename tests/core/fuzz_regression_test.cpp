@@ -66,7 +66,9 @@ TEST(FuzzRegression, RigYamlInputs) {
     for (const auto& read : {&readHandEye, &readFlangePose}) {
       Result<Isometry3> transform = Status::error("not read");
       ASSERT_NO_THROW(transform = read(file));
-      if (transform) EXPECT_TRUE(transform->matrix().allFinite() && isRotation(transform->linear(), 1e-6));
+      if (transform) {
+        EXPECT_TRUE(transform->matrix().allFinite() && isRotation(transform->linear(), 1e-6));
+      }
     }
   }
 }
