@@ -77,6 +77,18 @@ bool samePsvs(const PsvsParameters& a, const PsvsParameters& b) {
 constexpr int kDefaultAutosaveMs = 30000;
 constexpr int kMaxRecent = 8;
 
+// A project's session rebuilt on a worker: inputs, pipeline, then the seams (opening a
+// project and restoring the recovery file both do this).
+Status rebuildJobFromProject(const Project& loaded, SeamJob& job, const JobProgress& progress) {
+  SeamJob fresh;
+  if (Status status = fresh.loadInputs(loaded.files); !status) return status;
+  fresh.pipeline = loaded.pipeline;
+  if (Status status = fresh.runPipeline(progress); !status) return status;
+  if (Status status = restoreProjectSeams(loaded.seams, fresh); !status) return status;
+  job = std::move(fresh);
+  return Status::ok();
+}
+
 }  // namespace
 
 struct MainWindow::WorkState {
@@ -899,15 +911,7 @@ bool MainWindow::openProject(const QString& path) {
   const Project loaded = *project;
   return startWork(
       tr("Open project %1").arg(QFileInfo(path).fileName()),
-      [loaded](SeamJob& job, const JobProgress& progress) {
-        SeamJob fresh;
-        if (Status status = fresh.loadInputs(loaded.files); !status) return status;
-        fresh.pipeline = loaded.pipeline;
-        if (Status status = fresh.runPipeline(progress); !status) return status;
-        if (Status status = restoreProjectSeams(loaded.seams, fresh); !status) return status;
-        job = std::move(fresh);
-        return Status::ok();
-      },
+      [loaded](SeamJob& job, const JobProgress& progress) { return rebuildJobFromProject(loaded, job, progress); },
       [this, loaded, path] {
         finishProjectLoad(loaded, path);
         addRecent(path);
@@ -1161,15 +1165,7 @@ bool MainWindow::restoreRecovery() {
   const Project loaded = *project;
   return startWork(
       tr("Restore the last session"),
-      [loaded](SeamJob& job, const JobProgress& progress) {
-        SeamJob fresh;
-        if (Status status = fresh.loadInputs(loaded.files); !status) return status;
-        fresh.pipeline = loaded.pipeline;
-        if (Status status = fresh.runPipeline(progress); !status) return status;
-        if (Status status = restoreProjectSeams(loaded.seams, fresh); !status) return status;
-        job = std::move(fresh);
-        return Status::ok();
-      },
+      [loaded](SeamJob& job, const JobProgress& progress) { return rebuildJobFromProject(loaded, job, progress); },
       [this, loaded] {
         finishProjectLoad(loaded, QString());
         setModified(true);  // unsaved until the operator saves it under a name
