@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <chrono>
 #include <csignal>
+#include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <opencv2/imgcodecs.hpp>
@@ -100,6 +101,11 @@ const Inputs& inputs() {
     in.root = fs::temp_directory_path() / ("seampilot-bad-input-" + std::to_string(::getpid()));
     fs::remove_all(in.root);
     fs::create_directories(in.root);
+    static const fs::path root = in.root;
+    std::atexit([] {
+      std::error_code error;
+      fs::remove_all(root, error);
+    });
     in.psvs = in.root / "psvs";
     in.stereo = in.root / "stereo";
     auto synth = test::runCli({"synth", "--rig", "psvs", "--shape", "straight", "--out", in.psvs.string()});
