@@ -342,6 +342,16 @@ void MainWindow::connectActions() {
   connect(system_panel_, &SystemPanel::rigChanged, this, &MainWindow::onRigChanged);
   // The robot's current flange pose is the W_T_F of the next capture.
   connect(robot_panel_, &RobotPanel::poseChanged, system_panel_, &SystemPanel::setWorldFromFlange);
+  // The flange in the 3D view, where it means something: with no path, or world-frame paths
+  // (camera-frame paths have no robot in their space).
+  connect(robot_panel_, &RobotPanel::poseChanged, this, [this](const Isometry3& world_from_flange) {
+    const bool world = results_.empty() || results_.front().frame == "world";
+    if (world) {
+      path_3d_->setRobotPose(world_from_flange);
+    } else {
+      path_3d_->clearRobotPose();
+    }
+  });
   connect(capture_, &CaptureSelector::captureRequested, this, &MainWindow::onCapture);
   connect(undo_, &QUndoStack::cleanChanged, this, [this](bool) { refreshTitle(); });
 }

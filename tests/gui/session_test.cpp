@@ -3,6 +3,7 @@
 // (a message, nothing changed), dock layout restored from QSettings, and a screenshot.
 #include <QDir>
 #include <QDockWidget>
+#include <QElapsedTimer>
 #include <QListWidget>
 #include <QMenu>
 #include <QMessageBox>
@@ -18,8 +19,10 @@
 #include "seampilot/gui/calibration_dialog.h"
 #include "seampilot/gui/edge_picker_dock.h"
 #include "seampilot/gui/image_view.h"
+#include "seampilot/gui/path_3d_view.h"
 #include "seampilot/gui/path_dock.h"
 #include "seampilot/gui/pipeline_dock.h"
+#include "seampilot/gui/robot_panel.h"
 
 namespace seampilot::gui {
 namespace {
@@ -396,6 +399,30 @@ TEST_F(Session, ToolsMenuOpensTheCalibrationDialog) {
   ASSERT_EQ(dialogs.size(), 1);
   EXPECT_TRUE(dialogs.front()->isVisible());
   dialogs.front()->close();
+}
+
+// Jogging the robot (here the in-process simulator) moves the flange drawn in the 3D view.
+TEST_F(Session, TheRobotPoseIsShownInThe3dView) {
+  auto window = makeWindow();
+  RobotConnectionSpec spec;
+  spec.kind = RobotConnectionSpec::Kind::kInProcessSimulator;
+  spec.session.missed = {robot::MissedCycleKind::kZeroIncrement, 3};  // a loaded machine may miss a cycle
+  window->robotPanel()->connectTo(spec);
+  QElapsedTimer timer;
+  timer.start();
+  while (!window->robotPanel()->isConnected() && timer.elapsed() < 10000) QApplication::processEvents();
+  ASSERT_TRUE(window->robotPanel()->isConnected()) << window->robotPanel()->statusText().toStdString();
+  while (!window->path3dView()->robotPose() && timer.elapsed() < 10000) QApplication::processEvents();
+  ASSERT_TRUE(window->path3dView()->robotPose());
+  const Eigen::Vector3d before = window->path3dView()->robotPose()->translation();
+  ASSERT_TRUE(window->robotPanel()->jog(robot::AlterFrame::kWorld, {5, 0, 0}, {0, 0, 0}));
+  while (
+      (window->robotPanel()->isBusy() || (window->path3dView()->robotPose()->translation() - before).norm() < 4.99) &&
+      timer.elapsed() < 20000) {
+    QApplication::processEvents();
+  }
+  EXPECT_NEAR((window->path3dView()->robotPose()->translation() - before).x(), 5.0, 1e-3);
+  window->robotPanel()->disconnectRobot();
 }
 
 }  // namespace

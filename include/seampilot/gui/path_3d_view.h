@@ -36,6 +36,7 @@ class Path3dView : public QWidget {
   [[nodiscard]] std::optional<std::pair<int, int>> highlighted() const { return highlight_; }
   void setRobotPose(const seampilot::Isometry3& world_from_flange);
   void clearRobotPose();
+  [[nodiscard]] const std::optional<seampilot::Isometry3>& robotPose() const { return world_from_flange_; }
   void setToolFramesVisible(bool visible);
   [[nodiscard]] bool toolFramesVisible() const { return tool_frames_; }
 
