@@ -2,9 +2,10 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
-#include <fstream>
 #include <limits>
 #include <sstream>
+
+#include "config_lines.h"
 
 namespace seampilot::robot {
 
@@ -298,50 +299,42 @@ Result<Joints> PumaKinematics::inverse(const Isometry3& world_from_flange, const
 }
 
 Result<PumaConfig> loadPumaConfig(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) return Status::error(path.string() + ": cannot open the PUMA configuration");
   PumaConfig config;
-  std::string line;
-  int line_number = 0;
-  while (std::getline(in, line)) {
-    ++line_number;
-    const std::string where = concat(path.string(), ":", line_number, ": ");
-    if (const auto hash = line.find('#'); hash != std::string::npos) line.erase(hash);
-    std::istringstream fields(line);
-    std::string key;
-    if (!(fields >> key)) continue;
-    std::string extra;
-    if (key == "limit") {
-      int joint = 0;
-      double lower = 0, upper = 0;
-      if (!(fields >> joint >> lower >> upper) || (fields >> extra)) {
-        return Status::error(where + "expected 'limit <joint 1..6> <lower deg> <upper deg>'");
-      }
-      if (joint < 1 || joint > 6) return Status::error(where + concat("joint ", joint, " is not 1..6"));
-      if (!(lower < upper))
-        return Status::error(where + concat("joint ", joint, " lower limit ", lower, " is not below ", upper));
-      config.limits.lower[joint - 1] = lower * kPi / 180.0;
-      config.limits.upper[joint - 1] = upper * kPi / 180.0;
-      continue;
-    }
-    double value = 0;
-    if (!(fields >> value) || (fields >> extra) || !std::isfinite(value)) {
-      return Status::error(where + "expected '" + key + " <number>'");
-    }
-    if (key == "a2") {
-      config.geometry.a2 = value;
-    } else if (key == "a3") {
-      config.geometry.a3 = value;
-    } else if (key == "d3") {
-      config.geometry.d3 = value;
-    } else if (key == "d4") {
-      config.geometry.d4 = value;
-    } else if (key == "flange_offset") {
-      config.geometry.flange_offset = value;
-    } else {
-      return Status::error(where + "unknown key '" + key + "' (a2 a3 d3 d4 flange_offset limit)");
-    }
-  }
+  const Status read = config_lines::forEachConfigLine(
+      path, "the PUMA configuration",
+      [&](const std::string& where, const std::string& key, std::istringstream& fields) -> Status {
+        if (key == "limit") {
+          int joint = 0;
+          double lower = 0, upper = 0;
+          std::string extra;
+          if (!(fields >> joint >> lower >> upper) || (fields >> extra)) {
+            return Status::error(where + "expected 'limit <joint 1..6> <lower deg> <upper deg>'");
+          }
+          if (joint < 1 || joint > 6) return Status::error(where + concat("joint ", joint, " is not 1..6"));
+          if (!(lower < upper))
+            return Status::error(where + concat("joint ", joint, " lower limit ", lower, " is not below ", upper));
+          config.limits.lower[joint - 1] = lower * kPi / 180.0;
+          config.limits.upper[joint - 1] = upper * kPi / 180.0;
+          return Status::ok();
+        }
+        double value = 0;
+        if (Status number = config_lines::readConfigNumber(where, key, fields, value); !number) return number;
+        if (key == "a2") {
+          config.geometry.a2 = value;
+        } else if (key == "a3") {
+          config.geometry.a3 = value;
+        } else if (key == "d3") {
+          config.geometry.d3 = value;
+        } else if (key == "d4") {
+          config.geometry.d4 = value;
+        } else if (key == "flange_offset") {
+          config.geometry.flange_offset = value;
+        } else {
+          return Status::error(where + "unknown key '" + key + "' (a2 a3 d3 d4 flange_offset limit)");
+        }
+        return Status::ok();
+      });
+  if (!read) return read;
   if (Status valid = config.geometry.check(); !valid) return Status::error(path.string() + ": " + valid.message());
   return config;
 }
