@@ -25,12 +25,6 @@ Status EndpointMatchOptions::validate() const {
 
 namespace {
 
-cv::Mat asFloat(const cv::Mat& grey) {
-  cv::Mat result;
-  grey.convertTo(result, CV_32F);
-  return result;
-}
-
 // The best unique peak of one role's search; nullopt with `why` when there is none.
 struct RoleSearch {
   std::optional<EndpointMatch> match;
@@ -113,14 +107,20 @@ Result<EndpointMatch> matchEndpoint(const cv::Mat& reference_grey, const cv::Mat
                                         other_grey.cols, "x", other_grey.rows));
   }
   if (reference_grey.channels() != 1 || other_grey.channels() != 1) return Status::error("images must be grey");
+  // cv::matchTemplate reads 8-bit or float images directly (only the window and the strip are
+  // touched), as long as both have the same depth.
+  if (reference_grey.depth() != other_grey.depth() ||
+      (reference_grey.depth() != CV_8U && reference_grey.depth() != CV_32F)) {
+    return Status::error("images must both be 8-bit or both 32-bit float");
+  }
   const int w = options.half_window;
   const cv::Point at(cvRound(pixel.x), cvRound(pixel.y));
   if (at.x - w < 0 || at.y - w < 0 || at.x + w >= reference_grey.cols || at.y + w >= reference_grey.rows) {
     return Status::error(
         detail::concat("(", pixel.x, ", ", pixel.y, ") is within ", w, " px of the image border: no window to match"));
   }
-  const cv::Mat reference = asFloat(reference_grey);
-  const cv::Mat other = geometry.sharedImage() ? reference : asFloat(other_grey);
+  const cv::Mat& reference = reference_grey;
+  const cv::Mat& other = geometry.sharedImage() ? reference_grey : other_grey;
   const std::vector<ViewRole> roles = candidateRoles(geometry, options.reference_role);
   std::optional<EndpointMatch> best;
   std::string why;

@@ -138,6 +138,10 @@ TEST(DrawnSegment, UnmatchableEndPointsAreRefused) {
               HasSubstr("same pixel"));
   EXPECT_THAT(matchEndpoint(grey, grey(cv::Rect(0, 0, 100, 100)), {50, 50}, geometry).message(),
               HasSubstr("sizes differ"));
+  cv::Mat grey_float;
+  grey.convertTo(grey_float, CV_32F);
+  EXPECT_THAT(matchEndpoint(grey, grey_float, {200, 200}, geometry).message(),
+              HasSubstr("must both be 8-bit or both 32-bit float"));
   EndpointMatchOptions bad;
   bad.half_window = 1;
   EXPECT_THAT(matchEndpoint(grey, grey, {200, 200}, geometry, bad).message(), HasSubstr("half window"));
