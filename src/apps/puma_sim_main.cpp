@@ -7,11 +7,13 @@
 #include <atomic>
 #include <csignal>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "seampilot/core/transform.h"
 #include "seampilot/robot/mock_serial.h"
 #include "seampilot/robot/puma_simulator.h"
+#include "seampilot/robot/realtime.h"
 
 namespace {
 
@@ -95,6 +97,9 @@ int main(int argc, char** argv) {
   app.add_option("--retransmit-ms", retransmit_ms, "DDCMP retransmit timeout in milliseconds")
       ->check(CLI::Range(1.0, 60000.0))
       ->capture_default_str();
+  bool no_realtime = false;
+  app.add_flag("--no-realtime", no_realtime,
+               "keep the default scheduler (by default the controller thread asks for SCHED_FIFO priority 50)");
   app.add_option("--seed", seed, "seed for the fault injection and --ignore-corrections")->capture_default_str();
   try {
     app.parse(argc, argv);
@@ -164,6 +169,13 @@ int main(int argc, char** argv) {
   std::cerr << "seampilot-puma-sim: controller on " << (*pty)->slavePath() << " (cycle " << cycle_ms
             << " ms); connect with: seampilot-cli send --port " << (*pty)->slavePath() << " path.txt" << std::endl;
 
+  // The controller keeps the cycle: real-time priority when the system grants it.
+  std::optional<ScopedRealtime> scheduling;
+  if (!no_realtime) {
+    scheduling.emplace();
+    if (!scheduling->granted()) std::cerr << "seampilot-puma-sim: warning: " << scheduling->status().message() << "\n";
+  }
+  std::cerr << "seampilot-puma-sim: controller thread " << describeThreadScheduling() << std::endl;
   const TimePoint started = clock.now();
   const TimePoint end = duration_s > 0 ? started + fromSeconds(duration_s) : TimePoint::max();
   TimePoint restart_at = restart_after_s > 0 ? started + fromSeconds(restart_after_s) : TimePoint::max();

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <ostream>
 #include <sstream>
 
@@ -12,6 +13,7 @@
 #include "seampilot/robot/alter_client.h"
 #include "seampilot/robot/puma_kinematics.h"
 #include "seampilot/robot/puma_simulator.h"
+#include "seampilot/robot/realtime.h"
 #include "seampilot/robot/safety_config.h"
 #include "seampilot/robot/transport.h"
 
@@ -37,6 +39,7 @@ struct ConnectionArguments {
   std::string safety;
   std::string sim_log;
   double timeout_s = 5.0;
+  bool no_realtime = false;
 };
 
 void addConnectionOptions(CLI::App* command, ConnectionArguments& a) {
@@ -62,6 +65,8 @@ void addConnectionOptions(CLI::App* command, ConnectionArguments& a) {
   command->add_option("--sim-log", a.sim_log, "with --simulator: write the executed trajectory to this file");
   command->add_option("--timeout", a.timeout_s, "seconds to wait for the controller at start-up")
       ->capture_default_str();
+  command->add_flag("--no-realtime", a.no_realtime,
+                    "keep the default scheduler while streaming (by default the cycle thread asks for SCHED_FIFO)");
 }
 
 // The controller at the other end: a serial port, or the simulator in this process.
@@ -186,8 +191,14 @@ Status checkTrajectory(const PumaKinematics& kinematics, const PoseTrajectory& t
                               " cycle target(s) affected; nothing was sent)"));
 }
 
-Status streamTrajectory(Connection& connection, const PoseTrajectory& trajectory, std::ostream& out) {
+Status streamTrajectory(Connection& connection, const PoseTrajectory& trajectory, bool realtime, std::ostream& out) {
   TrajectoryStreamer streamer(trajectory, connection.session().cycle_period);
+  // The cycle is kept by this thread: real-time priority while streaming, if the system grants it.
+  std::optional<ScopedRealtime> scheduling;
+  if (realtime) {
+    scheduling.emplace();
+    if (!scheduling->granted()) out << "warning: " << scheduling->status().message() << "\n";
+  }
   auto report = connection.client().stream(streamer);
   if (!report) return report.status();
   const Isometry3 final_target = trajectory.waypoints().back();
@@ -276,7 +287,7 @@ void addJogCommand(CLI::App& app, Action& action) {
           !ok) {
         return ok;
       }
-      return streamTrajectory(**connection, *trajectory, out);
+      return streamTrajectory(**connection, *trajectory, !args->connection.no_realtime && !args->connection.fast, out);
     };
   });
 }
@@ -356,7 +367,7 @@ void addSendCommand(CLI::App& app, Action& action) {
                     points->size(), trajectory->totalDistance(), trajectory->duration(), args->speed);
       out << text;
       if (args->dry_run) return Status::ok();
-      return streamTrajectory(**connection, *trajectory, out);
+      return streamTrajectory(**connection, *trajectory, !args->connection.no_realtime && !args->connection.fast, out);
     };
   });
 }

@@ -19,6 +19,7 @@
 #include <thread>
 
 #include "seampilot/core/euler.h"
+#include "seampilot/robot/realtime.h"
 #include "seampilot/robot/safety_config.h"
 
 namespace seampilot::gui {
@@ -310,7 +311,15 @@ void RobotWorker::runStream(PoseTrajectory trajectory) {
       Q_EMIT poseChanged(cycle.world_from_flange);
     }
   };
-  auto report = client.stream(source, callbacks);
+  std::optional<Result<StreamReport>> streamed;
+  QString scheduling_note;
+  {
+    // This worker keeps the cycle: real-time priority while streaming, if the system grants it.
+    ScopedRealtime scheduling;
+    if (!scheduling.granted()) scheduling_note = tr(" (%1)").arg(QString::fromStdString(scheduling.status().message()));
+    streamed.emplace(client.stream(source, callbacks));
+  }
+  auto& report = *streamed;
   if (client.envelope().isStopped()) {
     Q_EMIT stopLatched(true, QString::fromStdString(client.envelope().stopReason()));
   }
@@ -329,9 +338,10 @@ void RobotWorker::runStream(PoseTrajectory trajectory) {
   finish(true, report->stopped_early,
          report->stopped_early ? tr("stopped on request after %1 cycles").arg(report->cycles)
                                : tr("done: %1 cycles, controller missed %2, largest step %3 mm")
-                                     .arg(report->cycles)
-                                     .arg(report->controller_missed)
-                                     .arg(report->safety.largest_step, 0, 'f', 3));
+                                         .arg(report->cycles)
+                                         .arg(report->controller_missed)
+                                         .arg(report->safety.largest_step, 0, 'f', 3) +
+                                     scheduling_note);
 }
 
 void RobotWorker::finish(bool ok, bool stopped_early, const QString& message) {

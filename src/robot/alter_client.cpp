@@ -29,8 +29,21 @@ AlterClient::AlterClient(Transport& transport, const Clock& clock, const Session
   SP_CHECK(options.check().isOk(), options.check().isOk() ? "" : options.check().message());
 }
 
+Status AlterClient::flushOutput() {
+  const Bytes out = link_.takeOutput();
+  if (out.empty()) return Status::ok();
+  if (Status written = transport_.write(out, std::chrono::milliseconds(100)); !written) {
+    line_error_ = "serial line lost: " + written.message();
+    return Status::error(line_error_);
+  }
+  return Status::ok();
+}
+
 Status AlterClient::pump() {
   if (!line_error_.empty()) return Status::error(line_error_);
+  // What is queued (a correction just sent) goes out before waiting on the line: the
+  // controller is waiting for it, and the wait would add up to a millisecond to its latency.
+  if (Status flushed = flushOutput(); !flushed) return flushed;
   // Without an idle hook, wait a little on the line for the next bytes.
   const bool may_block = !idle_ && clock_.isRealTime();
   std::uint8_t buffer[1024];
@@ -53,14 +66,7 @@ Status AlterClient::pump() {
     }
     inbox_.push_back(*message);
   }
-  const Bytes out = link_.takeOutput();
-  if (!out.empty()) {
-    if (Status written = transport_.write(out, std::chrono::milliseconds(100)); !written) {
-      line_error_ = "serial line lost: " + written.message();
-      return Status::error(line_error_);
-    }
-  }
-  return Status::ok();
+  return flushOutput();
 }
 
 Status AlterClient::linkError() const {

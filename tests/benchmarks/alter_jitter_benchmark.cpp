@@ -4,7 +4,10 @@
 // program reports the period error of the controller's ticks and of the CYCLE arrivals
 // at the host (p50 / p99 / max), cycles off by more than 1 ms, and missed cycles.
 //
-//   alter_jitter_benchmark [--cycles 2000] [--cycle-ms 28]
+//   alter_jitter_benchmark [--cycles 2000] [--cycle-ms 28] [--no-realtime]
+//
+// Both threads ask for SCHED_FIFO as seampilot-puma-sim and `seampilot-cli send` do;
+// --no-realtime measures the default scheduler. The header says what each thread got.
 //
 // Target (issue 5): p99 within 1 ms of the period and no missed cycle on an idle machine.
 // A plain program, not a Google Benchmark: one long real-time run is the measurement.
@@ -15,12 +18,14 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "seampilot/robot/alter_client.h"
 #include "seampilot/robot/puma_simulator.h"
+#include "seampilot/robot/realtime.h"
 #include "seampilot/robot/transport.h"
 
 namespace seampilot::robot {
@@ -85,13 +90,16 @@ std::string loadAverage() {
 int run(int argc, char** argv) {
   std::uint64_t cycles = 2000;
   double cycle_ms = 28.0;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (std::strcmp(argv[i], "--cycles") == 0) {
-      cycles = std::strtoull(argv[i + 1], nullptr, 10);
-    } else if (std::strcmp(argv[i], "--cycle-ms") == 0) {
-      cycle_ms = std::strtod(argv[i + 1], nullptr);
+  bool realtime = true;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--no-realtime") == 0) {
+      realtime = false;
+    } else if (i + 1 < argc && std::strcmp(argv[i], "--cycles") == 0) {
+      cycles = std::strtoull(argv[++i], nullptr, 10);
+    } else if (i + 1 < argc && std::strcmp(argv[i], "--cycle-ms") == 0) {
+      cycle_ms = std::strtod(argv[++i], nullptr);
     } else {
-      std::fprintf(stderr, "usage: %s [--cycles N] [--cycle-ms T]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--cycles N] [--cycle-ms T] [--no-realtime]\n", argv[0]);
       return 2;
     }
   }
@@ -112,7 +120,19 @@ int run(int argc, char** argv) {
   simulator_options.cycle_period = period;
   PumaSimulator simulator((*pty)->master(), clock, simulator_options);
   std::atomic<bool> stop{false};
-  std::thread controller([&] { simulator.run(stop); });
+  std::string controller_scheduling;
+  std::atomic<bool> controller_ready{false};
+  std::thread controller([&] {
+    std::optional<ScopedRealtime> scheduling;
+    if (realtime) scheduling.emplace();
+    controller_scheduling = describeThreadScheduling();
+    controller_ready = true;
+    simulator.run(stop);
+  });
+  while (!controller_ready) std::this_thread::yield();
+  std::optional<ScopedRealtime> host_realtime;
+  if (realtime) host_realtime.emplace();
+  const std::string host_scheduling = describeThreadScheduling();
 
   int exit_code = 0;
   std::vector<double> arrivals_s;
@@ -166,6 +186,9 @@ int run(int argc, char** argv) {
   const Stats host_stats = periodErrors(arrivals_s, cycle_ms);
   std::printf("ALTER jitter over a pty: %llu cycles of %.1f ms requested, load average before %s, after %s\n",
               static_cast<unsigned long long>(cycles), cycle_ms, load_before.c_str(), loadAverage().c_str());
+  std::printf("scheduling: controller thread %s, host thread %s\n", controller_scheduling.c_str(),
+              host_scheduling.c_str());
+  if (host_realtime && !host_realtime->granted()) std::printf("%s\n", host_realtime->status().message().c_str());
   std::printf("| where | intervals | p50 (ms) | p99 (ms) | max (ms) | > 1 ms |\n|---|---|---|---|---|---|\n");
   std::printf("| controller ticks (simulator) | %zu | %.3f | %.3f | %.3f | %zu |\n", controller_stats.samples,
               controller_stats.p50, controller_stats.p99, controller_stats.max, controller_stats.over_1ms);

@@ -79,6 +79,8 @@ class AlterClient {
  private:
   // Moves bytes both ways, runs the link timers, decodes what arrived. Errors: line lost.
   Status pump();
+  // Writes what the link has queued. Errors: line lost.
+  Status flushOutput();
   // pump() until `done` or the timeout; the error says what was awaited.
   Status waitFor(const std::function<bool()>& done, Duration timeout, const std::string& what);
   Status linkError() const;
