@@ -21,6 +21,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "seampilot/robot/alter_client.h"
@@ -118,6 +119,7 @@ int run(int argc, char** argv) {
   SteadyClock clock;
   SimulatorOptions simulator_options;
   simulator_options.cycle_period = period;
+  const TimePoint simulator_origin = clock.now();  // the simulator's sample times count from here
   PumaSimulator simulator((*pty)->master(), clock, simulator_options);
   std::atomic<bool> stop{false};
   std::string controller_scheduling;
@@ -137,6 +139,8 @@ int run(int argc, char** argv) {
   int exit_code = 0;
   std::vector<double> arrivals_s;
   arrivals_s.reserve(cycles + 16);
+  std::vector<std::pair<std::uint32_t, double>> arrival_by_cycle;  // CYCLE number, s since simulator_origin
+  arrival_by_cycle.reserve(cycles + 16);
   std::optional<StreamReport> report;
   {
     auto port = openSerialPort((*pty)->slavePath(), SerialSettings{});
@@ -163,7 +167,11 @@ int run(int argc, char** argv) {
         Oscillation source(*start, cycles, cycle_ms / 1e3);
         const TimePoint t0 = clock.now();
         StreamCallbacks callbacks;
-        callbacks.on_cycle = [&](const CycleMessage&, double) { arrivals_s.push_back(toSeconds(clock.now() - t0)); };
+        callbacks.on_cycle = [&](const CycleMessage& cycle, double) {
+          const TimePoint now = clock.now();
+          arrivals_s.push_back(toSeconds(now - t0));
+          arrival_by_cycle.emplace_back(cycle.cycle, toSeconds(now - simulator_origin));
+        };
         auto streamed = client.stream(source, callbacks);
         if (streamed)
           report = *streamed;
@@ -184,6 +192,21 @@ int run(int argc, char** argv) {
   // The first executed sample is the ALTER start; the ticks after it are the cycles.
   const Stats controller_stats = periodErrors(ticks_s, cycle_ms);
   const Stats host_stats = periodErrors(arrivals_s, cycle_ms);
+  // Latency from the controller's tick to the host having answered that CYCLE (pty both ways
+  // plus the host's work): what the period errors of the two ends differ by.
+  std::vector<double> latency_ms;
+  {
+    std::vector<double> tick_by_cycle;
+    for (const auto& sample : simulator.executed()) {
+      if (sample.cycle >= tick_by_cycle.size()) tick_by_cycle.resize(sample.cycle + 1, -1.0);
+      tick_by_cycle[sample.cycle] = sample.time;
+    }
+    for (const auto& [cycle, arrival] : arrival_by_cycle) {
+      if (cycle < tick_by_cycle.size() && tick_by_cycle[cycle] >= 0.0)
+        latency_ms.push_back((arrival - tick_by_cycle[cycle]) * 1e3);
+    }
+    std::sort(latency_ms.begin(), latency_ms.end());
+  }
   std::printf("ALTER jitter over a pty: %llu cycles of %.1f ms requested, load average before %s, after %s\n",
               static_cast<unsigned long long>(cycles), cycle_ms, load_before.c_str(), loadAverage().c_str());
   std::printf("scheduling: controller thread %s, host thread %s\n", controller_scheduling.c_str(),
@@ -194,6 +217,13 @@ int run(int argc, char** argv) {
               controller_stats.p50, controller_stats.p99, controller_stats.max, controller_stats.over_1ms);
   std::printf("| CYCLE arrivals at the host | %zu | %.3f | %.3f | %.3f | %zu |\n", host_stats.samples, host_stats.p50,
               host_stats.p99, host_stats.max, host_stats.over_1ms);
+  if (!latency_ms.empty()) {
+    std::printf("| tick -> CYCLE answered at the host (latency) | %zu | %.3f | %.3f | %.3f | %zu |\n",
+                latency_ms.size(), latency_ms[latency_ms.size() / 2],
+                latency_ms[std::min(latency_ms.size() - 1, latency_ms.size() * 99 / 100)], latency_ms.back(),
+                static_cast<std::size_t>(
+                    std::count_if(latency_ms.begin(), latency_ms.end(), [](double l) { return l > 1.0; })));
+  }
   const auto& counters = simulator.counters();
   std::printf("missed cycles (controller): %llu, late corrections: %llu, corrections applied: %llu",
               static_cast<unsigned long long>(counters.missed),
