@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
@@ -10,6 +11,15 @@
 
 #if !CV_SIMD128
 #error "bt_stereo.cpp needs OpenCV's 128-bit universal intrinsics (SSE2 / NEON)"
+#endif
+
+// The AVX2 kernels are compiled with a target attribute (no -mavx2 for the whole build) and
+// chosen at run time by __builtin_cpu_supports.
+#if (defined(__x86_64__) || defined(__i386__)) && defined(__GNUC__)
+#define SEAMPILOT_BT_AVX2 1
+#include <immintrin.h>
+#else
+#define SEAMPILOT_BT_AVX2 0
 #endif
 
 namespace seampilot {
@@ -43,6 +53,8 @@ Status BtStereoParameters::validate() const {
   if (median_size != 0 && median_size != 3 && median_size != 5) {
     return Status::error(detail::concat("median_size must be 0, 3 or 5, got ", median_size));
   }
+  if (threads < 0 || threads > 256) return Status::error(detail::concat("threads must be in [0, 256], got ", threads));
+  if (simd == BtSimd::kAvx2 && !btAvx2Supported()) return Status::error("simd: this CPU has no AVX2");
   return Status::ok();
 }
 
@@ -69,18 +81,20 @@ namespace {
 
 using cv::v_int16x8;
 
-constexpr int kLanes = v_int16x8::nlanes;      // 8
+constexpr int kLanes = v_int16x8::nlanes;      // 8, the aggregation loops' width
+constexpr int kPad = 16;                       // disparities padded to whole AVX2 vectors (and SSE2 pairs)
 constexpr std::int16_t kInf = 30000;           // an impossible cell; saturating adds keep it there
 constexpr std::int16_t kForbidden = 20000;     // a discontinuity without an intensity gradient
 constexpr int kGradientThreshold = 5;          // BT's minimum variation over 3 pixels (grey levels)
 constexpr std::int16_t kInvalidRawCost = 510;  // cost of a cell outside the right image before aggregation
 
-// Everything one thread needs for a row; allocated once per stripe.
+// Everything one thread needs for a row; kept per thread between frames (workspaceFor).
 struct RowWorkspace {
   int width = 0;
-  int lanes_total = 0;  // disparities padded to a multiple of kLanes
+  int disparities = 0;
+  int lanes_total = 0;  // disparities padded to a multiple of kPad
   int radius = 0;
-  // Per-row intensity tables (rawRowCost), table_stride bytes each, padded for the loads.
+  // Per-row intensity tables (rangeTables), table_stride bytes each, padded for the loads.
   std::vector<std::uint8_t> tables;
   std::size_t table_stride = 0;
   std::vector<std::int16_t> raw;                // W x lanes_total
@@ -88,7 +102,7 @@ struct RowWorkspace {
   std::vector<std::int16_t> cost;               // vertical sum of the ring
   std::vector<std::int16_t> m_store;            // DP match costs, W x lanes_total
   std::vector<std::int8_t> choices;             // W x lanes_total
-  std::vector<std::int16_t> g_prev, g_cur;      // gap costs (1 leading pad vector)
+  std::vector<std::int16_t> g_prev, g_cur;      // gap costs (kPad leading padding cells)
   std::vector<std::int16_t> right_penalty_rev;  // 0 or kForbidden, index W-1-r
   std::vector<std::int16_t> suffix;             // suffix minima, lanes_total + 1
   std::vector<std::int16_t> block_min;          // per vector of suffix
@@ -97,23 +111,23 @@ struct RowWorkspace {
   std::vector<std::int16_t> invalid;            // (lanes_total + 1) x lanes_total: kInf where d > x or d >= D
   std::vector<std::int16_t> incoming;           // horizontal sums of the row entering the vertical window
 
-  RowWorkspace(int w, int disparities, int r) : width(w), radius(r) {
+  RowWorkspace(int w, int disparities_in, int r) : width(w), disparities(disparities_in), radius(r) {
     // Disparities padded to whole vectors; the d +- 1 neighbours beyond the first and last
-    // lane are masked in matchRow.
-    lanes_total = (disparities + kLanes - 1) / kLanes * kLanes;
+    // lane are masked in matchRowKernel.
+    lanes_total = (disparities + kPad - 1) / kPad * kPad;
     const std::size_t cells = std::size_t(w) * lanes_total;
-    table_stride = std::size_t(w + lanes_total + 2 * kLanes);
+    table_stride = std::size_t(w + lanes_total + 2 * kPad);
     tables.assign(12 * table_stride, 0);
     raw.resize(cells);
     ring.assign(r > 0 ? 2 * r + 1 : 0, std::vector<std::int16_t>(cells));
     cost.resize(cells);
-    m_store.assign(cells + kLanes, kInf);  // one leading padding vector
+    m_store.assign(cells + kPad, kInf);  // leading padding cells
     choices.resize(cells);
-    g_prev.assign(lanes_total + kLanes, kInf);
-    g_cur.assign(lanes_total + kLanes, kInf);
-    right_penalty_rev.assign(w + lanes_total + kLanes, kForbidden);
+    g_prev.assign(lanes_total + kPad, kInf);
+    g_cur.assign(lanes_total + kPad, kInf);
+    right_penalty_rev.assign(w + lanes_total + kPad, kForbidden);
     suffix.resize(lanes_total + 1);
-    block_min.resize(lanes_total / kLanes);
+    block_min.resize(lanes_total / 8);
     left_gradient.resize(w);
     row_disparity.resize(w);
     if (r > 0) incoming.resize(cells);
@@ -125,6 +139,16 @@ struct RowWorkspace {
     }
   }
 };
+
+// This thread's workspace, reallocated only when the image width, the disparities or the
+// window change: no allocation per frame in a live view.
+RowWorkspace& workspaceFor(int w, int disparities, int radius) {
+  thread_local std::unique_ptr<RowWorkspace> cached;
+  if (!cached || cached->width != w || cached->disparities != disparities || cached->radius != radius) {
+    cached = std::make_unique<RowWorkspace>(w, disparities, radius);
+  }
+  return *cached;
+}
 
 // The intensity range of a row's linear interpolant around each pixel: [min, max] of the
 // pixel and the half-way values to its neighbours (rounded down), for BT's dissimilarity.
@@ -141,54 +165,17 @@ void rangeTables(const std::uint8_t* row, int w, std::uint8_t* value, std::uint8
   }
 }
 
-// BT dissimilarity for all (x, d) of one row, raw[x * lanes_total + d] (x 2, so that the
-// penalties' scale is the same with and without the gradient term), plus the same on the
-// gradient rows when given. 16 disparities per 128-bit vector in 8-bit saturating arithmetic.
-void rawRowCost(const std::uint8_t* left, const std::uint8_t* right, const std::uint8_t* gradient_left,
-                const std::uint8_t* gradient_right, int disparities, RowWorkspace& ws) {
+// Tables: 0-2 left value/low/high, 3-5 right (reversed: index W-1-r), 6-11 the same for gradients.
+void fillRangeTables(const std::uint8_t* left, const std::uint8_t* right, const std::uint8_t* gradient_left,
+                     const std::uint8_t* gradient_right, RowWorkspace& ws) {
   const int w = ws.width;
-  const int lt = ws.lanes_total;
-  const bool with_gradient = gradient_left != nullptr;
   std::uint8_t* t = ws.tables.data();
   const std::size_t stride = ws.table_stride;
-  // Tables: 0-2 left value/low/high, 3-5 right (reversed: index W-1-r), 6-11 the same for gradients.
   rangeTables(left, w, t, t + stride, t + 2 * stride, false);
   rangeTables(right, w, t + 3 * stride, t + 4 * stride, t + 5 * stride, true);
-  if (with_gradient) {
+  if (gradient_left != nullptr) {
     rangeTables(gradient_left, w, t + 6 * stride, t + 7 * stride, t + 8 * stride, false);
     rangeTables(gradient_right, w, t + 9 * stride, t + 10 * stride, t + 11 * stride, true);
-  }
-  auto dissimilarity = [&](const std::uint8_t* tables, int x, int k) {
-    const cv::v_uint8x16 l = cv::v_setall_u8(tables[x]);
-    const cv::v_uint8x16 lmin = cv::v_setall_u8(tables[stride + x]);
-    const cv::v_uint8x16 lmax = cv::v_setall_u8(tables[2 * stride + x]);
-    const cv::v_uint8x16 r = cv::v_load(tables + 3 * stride + k);
-    const cv::v_uint8x16 rmin = cv::v_load(tables + 4 * stride + k);
-    const cv::v_uint8x16 rmax = cv::v_load(tables + 5 * stride + k);
-    // Saturating u8 subtraction is max(a - b, 0).
-    const cv::v_uint8x16 left_to_right = cv::v_max(l - rmax, rmin - l);
-    const cv::v_uint8x16 right_to_left = cv::v_max(r - lmax, lmin - r);
-    return cv::v_min(left_to_right, right_to_left);
-  };
-  const std::int16_t invalid = with_gradient ? 2 * kInvalidRawCost : kInvalidRawCost;
-  for (int x = 0; x < w; ++x) {
-    const int k0 = w - 1 - x;  // right pixel x - d sits at reversed index k0 + d
-    std::int16_t* out = ws.raw.data() + std::size_t(x) * lt;
-    for (int d = 0; d < lt; d += 2 * kLanes) {
-      cv::v_uint16x8 low, high;
-      cv::v_expand(dissimilarity(t, x, k0 + d), low, high);
-      if (with_gradient) {
-        cv::v_uint16x8 gradient_low, gradient_high;
-        cv::v_expand(dissimilarity(t + 6 * stride, x, k0 + d), gradient_low, gradient_high);
-        low = low + gradient_low;
-        high = high + gradient_high;
-      }
-      cv::v_store(out + d, cv::v_reinterpret_as_s16(low + low));
-      if (d + kLanes < lt) cv::v_store(out + d + kLanes, cv::v_reinterpret_as_s16(high + high));
-    }
-    // Outside the right image (d > x) or beyond the searched range.
-    for (int d = std::min(x + 1, lt); d < lt; ++d) out[d] = invalid;
-    for (int d = disparities; d < std::min(x + 1, lt); ++d) out[d] = invalid;
   }
 }
 
@@ -241,130 +228,209 @@ void gradientFlags(const std::uint8_t* left, const std::uint8_t* right, RowWorks
 }
 
 // Choice codes in `choices`: bits 0-1 how the match state was reached (0 same disparity from
-// the previous column, 1 end of a left-occluded gap, 2 after a right occlusion), bit 2 how
-// the gap state was reached (0 gap opened after a match, 1 gap extended).
-// 3 a slant step from disparity d - 1 (bit 3 clear) or d + 1 (bit 3 set).
+// the previous column, 1 end of a left-occluded gap, 2 after a right occlusion, 3 a slant
+// step from disparity d - 1 (bit 3 clear) or d + 1 (bit 3 set)), bit 2 how the gap state was
+// reached (0 gap opened after a match, 1 gap extended).
 constexpr std::int8_t kFromMatch = 0, kFromGap = 1, kFromRightOcclusion = 2, kFromSlant = 3, kGapExtended = 4,
                       kSlantFromHigher = 8;
 
-// The DP over one row's cost (ws.cost) and the traceback into ws.row_disparity.
-void matchRow(int disparities, int occlusion_penalty, int match_reward, int slant_penalty, bool fill_occlusions,
-              RowWorkspace& ws) {
+// ---- the 128-bit baseline: OpenCV's universal intrinsics (SSE2 on x86, NEON on ARM)
+namespace simd_baseline {
+using VS = cv::v_int16x8;
+using VU = cv::v_uint8x16;
+constexpr int kN = VS::nlanes;
+inline VS loadS(const std::int16_t* p) {
+  return cv::v_load(p);
+}
+inline void storeS(std::int16_t* p, const VS& v) {
+  cv::v_store(p, v);
+}
+inline VS setS(std::int16_t value) {
+  return cv::v_setall_s16(value);
+}
+inline VS addSat(const VS& a, const VS& b) {
+  return a + b;
+}  // OpenCV's int16 + and - saturate
+inline VS subSat(const VS& a, const VS& b) {
+  return a - b;
+}
+inline VS minS(const VS& a, const VS& b) {
+  return cv::v_min(a, b);
+}
+inline VS lessS(const VS& a, const VS& b) {
+  return a < b;
+}
+inline VS greaterS(const VS& a, const VS& b) {
+  return a > b;
+}
+inline VS andS(const VS& a, const VS& b) {
+  return a & b;
+}
+inline VS orS(const VS& a, const VS& b) {
+  return a | b;
+}
+inline VS selectS(const VS& mask, const VS& a, const VS& b) {
+  return cv::v_select(mask, a, b);
+}
+inline void storeCodes(std::int8_t* p, const VS& v) {
+  cv::v_pack_store(p, v);
+}
+inline std::int16_t reduceMin(const VS& v) {
+  return cv::v_reduce_min(v);
+}
+inline VS suffixMin(VS v, const VS& infinity) {
+  v = cv::v_min(v, cv::v_rotate_right<1>(v, infinity));
+  v = cv::v_min(v, cv::v_rotate_right<2>(v, infinity));
+  return cv::v_min(v, cv::v_rotate_right<4>(v, infinity));
+}
+inline std::int16_t firstLane(const VS& v) {
+  return cv::v_extract_n<0>(v);
+}
+inline VU loadU(const std::uint8_t* p) {
+  return cv::v_load(p);
+}
+inline VU setU(std::uint8_t value) {
+  return cv::v_setall_u8(value);
+}
+inline VU subSatU(const VU& a, const VU& b) {
+  return a - b;
+}
+inline VU maxU(const VU& a, const VU& b) {
+  return cv::v_max(a, b);
+}
+inline VU minU(const VU& a, const VU& b) {
+  return cv::v_min(a, b);
+}
+inline void expandU(const VU& v, VS& low, VS& high) {
+  cv::v_uint16x8 l, h;
+  cv::v_expand(v, l, h);
+  low = cv::v_reinterpret_as_s16(l);
+  high = cv::v_reinterpret_as_s16(h);
+}
+#include "bt_stereo_kernels.inc"
+}  // namespace simd_baseline
+
+#if SEAMPILOT_BT_AVX2
+// ---- 256-bit AVX2, compiled for that target only and chosen at run time
+#pragma GCC push_options
+#pragma GCC target("avx2")
+namespace simd_avx2 {
+using VS = __m256i;
+using VU = __m256i;
+constexpr int kN = 16;
+inline VS loadS(const std::int16_t* p) {
+  return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
+}
+inline void storeS(std::int16_t* p, VS v) {
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), v);
+}
+inline VS setS(std::int16_t value) {
+  return _mm256_set1_epi16(value);
+}
+inline VS addSat(VS a, VS b) {
+  return _mm256_adds_epi16(a, b);
+}
+inline VS subSat(VS a, VS b) {
+  return _mm256_subs_epi16(a, b);
+}
+inline VS minS(VS a, VS b) {
+  return _mm256_min_epi16(a, b);
+}
+inline VS lessS(VS a, VS b) {
+  return _mm256_cmpgt_epi16(b, a);
+}
+inline VS greaterS(VS a, VS b) {
+  return _mm256_cmpgt_epi16(a, b);
+}
+inline VS andS(VS a, VS b) {
+  return _mm256_and_si256(a, b);
+}
+inline VS orS(VS a, VS b) {
+  return _mm256_or_si256(a, b);
+}
+inline VS selectS(VS mask, VS a, VS b) {
+  return _mm256_blendv_epi8(b, a, mask);
+}
+inline void storeCodes(std::int8_t* p, VS v) {
+  // packs works per 128-bit half: [v0-7, v0-7 | v8-15, v8-15]; gather the two useful quarters.
+  const __m256i packed = _mm256_permute4x64_epi64(_mm256_packs_epi16(v, v), 0x08);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(p), _mm256_castsi256_si128(packed));
+}
+inline std::int16_t reduceMin(VS v) {
+  __m128i m = _mm_min_epi16(_mm256_castsi256_si128(v), _mm256_extracti128_si256(v, 1));
+  m = _mm_min_epi16(m, _mm_shuffle_epi32(m, 0x4E));
+  m = _mm_min_epi16(m, _mm_shuffle_epi32(m, 0xB1));
+  m = _mm_min_epi16(m, _mm_srli_epi32(m, 16));
+  return std::int16_t(_mm_cvtsi128_si32(m));
+}
+// Lanes moved k (< 8) places down, the top filled from `infinity`.
+template <int k>
+inline VS shiftDown(VS v, VS infinity) {
+  const __m256i upper = _mm256_permute2x128_si256(v, infinity, 0x21);  // [v high | infinity low]
+  return _mm256_alignr_epi8(upper, v, 2 * k);
+}
+inline VS suffixMin(VS v, VS infinity) {
+  v = _mm256_min_epi16(v, shiftDown<1>(v, infinity));
+  v = _mm256_min_epi16(v, shiftDown<2>(v, infinity));
+  v = _mm256_min_epi16(v, shiftDown<4>(v, infinity));
+  return _mm256_min_epi16(v, _mm256_permute2x128_si256(v, infinity, 0x21));
+}
+inline std::int16_t firstLane(VS v) {
+  return std::int16_t(_mm_cvtsi128_si32(_mm256_castsi256_si128(v)));
+}
+inline VU loadU(const std::uint8_t* p) {
+  return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
+}
+inline VU setU(std::uint8_t value) {
+  return _mm256_set1_epi8(char(value));
+}
+inline VU subSatU(VU a, VU b) {
+  return _mm256_subs_epu8(a, b);
+}
+inline VU maxU(VU a, VU b) {
+  return _mm256_max_epu8(a, b);
+}
+inline VU minU(VU a, VU b) {
+  return _mm256_min_epu8(a, b);
+}
+inline void expandU(VU v, VS& low, VS& high) {
+  low = _mm256_cvtepu8_epi16(_mm256_castsi256_si128(v));
+  high = _mm256_cvtepu8_epi16(_mm256_extracti128_si256(v, 1));
+}
+#include "bt_stereo_kernels.inc"
+}  // namespace simd_avx2
+#pragma GCC pop_options
+#endif
+
+bool cpuHasAvx2() {
+#if SEAMPILOT_BT_AVX2
+  static const bool has = __builtin_cpu_supports("avx2");
+  return has;
+#else
+  return false;
+#endif
+}
+
+struct Kernels {
+  void (*row_cost)(bool, int, RowWorkspace&);
+  void (*match_row)(int, int, int, int, RowWorkspace&);
+};
+
+Kernels kernelsFor(BtSimd simd) {
+#if SEAMPILOT_BT_AVX2
+  if (simd != BtSimd::kBaseline && cpuHasAvx2()) return {simd_avx2::rowCostKernel, simd_avx2::matchRowKernel};
+#endif
+  (void)simd;
+  return {simd_baseline::rowCostKernel, simd_baseline::matchRowKernel};
+}
+
+// Traceback of the DP (after matchRowKernel) from the best match in the last column into
+// ws.row_disparity (-1 = left-occluded, unless filled).
+void traceRow(int disparities, bool fill_occlusions, RowWorkspace& ws) {
   const int w = ws.width;
   const int lt = ws.lanes_total;
-  const std::int16_t* cost = ws.cost.data();
-  std::int16_t* m_store = ws.m_store.data() + kLanes;
-  std::int8_t* choices = ws.choices.data();
-  const v_int16x8 occlusion = cv::v_setall_s16(std::int16_t(occlusion_penalty));
-  const v_int16x8 reward = cv::v_setall_s16(std::int16_t(match_reward));
-  const v_int16x8 one = cv::v_setall_s16(1);
-  const v_int16x8 two = cv::v_setall_s16(2);
-  const v_int16x8 three = cv::v_setall_s16(3);
-  const v_int16x8 four = cv::v_setall_s16(4);
-  const v_int16x8 eight = cv::v_setall_s16(8);
-  const v_int16x8 slant = cv::v_setall_s16(std::int16_t(slant_penalty));
-  const v_int16x8 zero = cv::v_setzero_s16();
-  const v_int16x8 infinity = cv::v_setall_s16(kInf);
-  const std::int16_t* invalid = ws.invalid.data();
-  alignas(16) std::int16_t mask[kLanes] = {};
-  mask[0] = kInf;
-  const v_int16x8 first_lane_mask = cv::v_load(mask);
-  mask[0] = 0;
-  mask[kLanes - 1] = kInf;
-  const v_int16x8 last_lane_mask = cv::v_load(mask);
-
-  // Column 0: only (0, 0) matches; the gap state (0, 0) is the left border (free).
-  std::fill(ws.g_prev.begin(), ws.g_prev.end(), kInf);
-  for (int d = 0; d < lt; ++d) m_store[d] = kInf;
-  m_store[0] = std::int16_t(cost[0] - match_reward);
-  std::int16_t* g_prev = ws.g_prev.data() + kLanes;  // g_prev[-1] is a padding cell (kInf)
-  std::int16_t* g_cur = ws.g_cur.data() + kLanes;
-  g_prev[0] = 0;
-  std::fill(choices, choices + lt, std::int8_t(0));
-  std::int16_t previous_min = m_store[0];
-
-  for (int x = 1; x < w; ++x) {
-    const std::int16_t* m_previous = m_store + std::size_t(x - 1) * lt;
-    std::int16_t* m_current = m_store + std::size_t(x) * lt;
-    const std::int16_t* cost_x = cost + std::size_t(x) * lt;
-    std::int8_t* choice_x = choices + std::size_t(x) * lt;
-    // Right occlusion into (x, d) from (x - 1, d') for any d' > d: suffix minima of the previous
-    // column plus the gradient rule at right pixel x - d', eight lanes at a time from the top.
-    const std::int16_t* penalty = ws.right_penalty_rev.data() + (w - 1 - x);
-    // In-vector suffix minima first (independent), then a short scalar chain over the vector
-    // minima (lane 0 of each), then the carries applied: no long vector dependency chain.
-    ws.suffix[lt] = kInf;
-    std::int16_t* block_min = ws.block_min.data();
-    for (int d = 0; d < lt; d += kLanes) {
-      v_int16x8 v = cv::v_load(m_previous + d) + cv::v_load(penalty + d);
-      v = cv::v_min(v, cv::v_rotate_right<1>(v, infinity));
-      v = cv::v_min(v, cv::v_rotate_right<2>(v, infinity));
-      v = cv::v_min(v, cv::v_rotate_right<4>(v, infinity));
-      cv::v_store(ws.suffix.data() + d, v);
-      block_min[d / kLanes] = cv::v_extract_n<0>(v);
-    }
-    std::int16_t carry = kInf;
-    for (int b = lt / kLanes - 1; b >= 0; --b) {
-      const std::int16_t own = block_min[b];
-      block_min[b] = carry;  // minimum over the vectors above b
-      carry = std::min(carry, own);
-    }
-    for (int d = 0; d < lt - kLanes; d += kLanes) {
-      cv::v_store(ws.suffix.data() + d,
-                  cv::v_min(cv::v_load(ws.suffix.data() + d), cv::v_setall_s16(block_min[d / kLanes])));
-    }
-    const v_int16x8 gap_end_penalty = cv::v_setall_s16(ws.left_gradient[x - 1] ? 0 : kForbidden);
-    // Costs stay near zero (int16 saturation only ever touches hopeless cells): the previous
-    // column's minimum is subtracted on the way.
-    const v_int16x8 shift = cv::v_setall_s16(previous_min);
-    const std::int16_t* invalid_x = invalid + std::size_t(std::min(x, lt)) * lt;
-    v_int16x8 minimum = infinity;
-    for (int d = 0; d < lt; d += kLanes) {
-      const v_int16x8 from_match = cv::v_load(m_previous + d);
-      const v_int16x8 gap_previous = cv::v_load(g_prev + d - 1);  // G[x - 1][d - 1]
-      const v_int16x8 from_gap = gap_previous + gap_end_penalty;
-      const v_int16x8 from_right = cv::v_load(ws.suffix.data() + d + 1) + occlusion;
-      v_int16x8 from_lower = cv::v_load(m_previous + d - 1);
-      v_int16x8 from_higher = cv::v_load(m_previous + d + 1);
-      if (d == 0) from_lower = from_lower + first_lane_mask;             // no disparity -1
-      if (d == lt - kLanes) from_higher = from_higher + last_lane_mask;  // nor lanes_total
-      const v_int16x8 slant_from_higher = from_higher < from_lower;
-      const v_int16x8 from_slant = cv::v_min(from_lower, from_higher) + slant;
-      const v_int16x8 use_gap = from_gap < from_match;
-      v_int16x8 best = cv::v_min(from_match, from_gap);
-      const v_int16x8 use_right = from_right < best;
-      best = cv::v_min(best, from_right);
-      const v_int16x8 use_slant = from_slant < best;
-      best = cv::v_min(best, from_slant);
-      const v_int16x8 cell_cost = cv::v_load(cost_x + d) + cv::v_load(invalid_x + d);
-      const v_int16x8 match = (best - shift) + (cell_cost - reward);
-      cv::v_store(m_current + d, match);
-      minimum = cv::v_min(minimum, match);
-      // Gap at left pixel x: opened after the match (x - 1, d) or extended from (x - 1, d - 1).
-      const v_int16x8 opened = from_match + occlusion;
-      const v_int16x8 extend = opened > gap_previous;
-      cv::v_store(g_cur + d, cv::v_min(opened, gap_previous) - shift);
-      const v_int16x8 code = cv::v_select(use_slant, three | (slant_from_higher & eight),
-                                          cv::v_select(use_right, two, cv::v_select(use_gap, one, zero))) |
-                             (extend & four);
-      cv::v_pack_store(choice_x + d, code);
-    }
-    // The left border gap (d == x: no right pixel matched yet) needs no intensity gradient.
-    if (x < lt && x < disparities) {
-      const int border = int(g_prev[x - 1]) - previous_min;
-      const int cell_cost = std::min<int>(int(cost_x[x]) + invalid_x[x], kInf);
-      const int best_without = int(m_current[x]) - cell_cost + match_reward;
-      if (border < best_without) {
-        m_current[x] = std::int16_t(std::clamp(border + cell_cost - match_reward, -int(kInf), int(kInf)));
-        choice_x[x] = std::int8_t((choice_x[x] & kGapExtended) | kFromGap);
-        minimum = cv::v_min(minimum, cv::v_setall_s16(m_current[x]));
-      }
-    }
-    previous_min = cv::v_reduce_min(minimum);
-    std::swap(g_prev, g_cur);
-  }
-
-  // Traceback from the best match in the last column.
+  const std::int16_t* m_store = ws.m_store.data() + kPad;
+  const std::int8_t* choices = ws.choices.data();
   const std::int16_t* m_last = m_store + std::size_t(w - 1) * lt;
   int d = 0;
   for (int k = 1; k < disparities; ++k) {
@@ -432,7 +498,7 @@ void matchRow(int disparities, int occlusion_penalty, int match_reward, int slan
 
 // BT's post-processing along columns (see the header).
 void propagateReliableColumns(const cv::Mat& grey_left, const cv::Mat& input, cv::Mat& output,
-                              const BtStereoParameters& parameters) {
+                              const BtStereoParameters& parameters, int threads) {
   // Vertical intensity variation over 3 pixels (max - min), then everything transposed so
   // that the columns are contiguous rows.
   const cv::Mat kernel = cv::Mat::ones(3, 1, CV_8U);
@@ -444,8 +510,9 @@ void propagateReliableColumns(const cv::Mat& grey_left, const cv::Mat& input, cv
   cv::transpose(input, input_t);
   cv::Mat output_t = input_t.clone();
   const int h = input_t.cols;  // pixels per column
-  cv::parallel_for_(cv::Range(0, input_t.rows), [&](const cv::Range& columns) {
-    std::vector<int> run(static_cast<std::size_t>(h));
+  auto body = [&](const cv::Range& columns) {
+    thread_local std::vector<int> run;
+    run.resize(static_cast<std::size_t>(h));
     for (int x = columns.start; x < columns.end; ++x) {
       const std::uint8_t* variation = variation_t.ptr<std::uint8_t>(x);
       const std::int16_t* in = input_t.ptr<std::int16_t>(x);
@@ -473,7 +540,12 @@ void propagateReliableColumns(const cv::Mat& grey_left, const cv::Mat& input, cv
         start = end;
       }
     }
-  });
+  };
+  if (threads == 1) {
+    body(cv::Range(0, input_t.rows));
+  } else {
+    cv::parallel_for_(cv::Range(0, input_t.rows), body, threads);
+  }
   cv::transpose(output_t, output);
 }
 
@@ -503,6 +575,10 @@ cv::Mat horizontalGradient(const cv::Mat& grey) {
 
 }  // namespace
 
+bool btAvx2Supported() {
+  return cpuHasAvx2();
+}
+
 cv::Mat computeBtDisparity(const cv::Mat& left, const cv::Mat& right, const BtStereoParameters& parameters) {
   const Status status = parameters.validate();
   SP_CHECK(status.isOk(), "BT parameters: ", status.message());
@@ -515,6 +591,8 @@ cv::Mat computeBtDisparity(const cv::Mat& left, const cv::Mat& right, const BtSt
   const int disparities = parameters.max_disparity + 1;
   const int radius = parameters.cost_window / 2;
   const int area = parameters.cost_window * parameters.cost_window * (parameters.gradient_cost ? 2 : 1);
+  const Kernels kernels = kernelsFor(parameters.simd);
+  const int threads = std::max(1, std::min(h, parameters.threads > 0 ? parameters.threads : cv::getNumThreads()));
   cv::Mat gradient_left, gradient_right;
   if (parameters.gradient_cost) {
     gradient_left = horizontalGradient(grey_left);
@@ -529,70 +607,75 @@ cv::Mat computeBtDisparity(const cv::Mat& left, const cv::Mat& right, const BtSt
     return gradient.empty() ? nullptr : gradient.ptr<std::uint8_t>(row);
   };
   cv::Mat raw_disparity(h, w, CV_16S);
-  const int stripes = std::max(1, std::min(h, cv::getNumThreads() * 8));
-  cv::parallel_for_(
-      cv::Range(0, stripes),
-      [&](const cv::Range& range) {
-        RowWorkspace ws(w, disparities, radius);
-        const int ring_size = 2 * radius + 1;
-        for (int stripe = range.start; stripe < range.end; ++stripe) {
-          const int y0 = int(std::int64_t(h) * stripe / stripes);
-          const int y1 = int(std::int64_t(h) * (stripe + 1) / stripes);
-          if (y0 >= y1) continue;
-          auto horizontalSumsOf = [&](int virtual_row, std::int16_t* target) {
-            const int row = std::clamp(virtual_row, 0, h - 1);
-            rawRowCost(grey_left.ptr<std::uint8_t>(row), grey_right.ptr<std::uint8_t>(row),
-                       gradientRow(gradient_left, row), gradientRow(gradient_right, row), disparities, ws);
-            horizontalSum(ws, target);
-          };
-          auto slotOf = [&](int virtual_row) -> std::vector<std::int16_t>& {
-            return ws.ring[std::size_t((virtual_row % ring_size + ring_size) % ring_size)];
-          };
-          if (radius == 0) {
-            // The classic pixel-to-pixel cost: no aggregation.
-            for (int y = y0; y < y1; ++y) {
-              rawRowCost(grey_left.ptr<std::uint8_t>(y), grey_right.ptr<std::uint8_t>(y), gradientRow(gradient_left, y),
-                         gradientRow(gradient_right, y), disparities, ws);
-              ws.cost.swap(ws.raw);
-              gradientFlags(grey_left.ptr<std::uint8_t>(y), grey_right.ptr<std::uint8_t>(y), ws);
-              matchRow(disparities, occlusion, reward, slant, parameters.fill_occlusions, ws);
-              std::copy(ws.row_disparity.begin(), ws.row_disparity.end(), raw_disparity.ptr<std::int16_t>(y));
-            }
-            continue;
-          }
-          const std::size_t cells = ws.cost.size();
-          std::fill(ws.cost.begin(), ws.cost.end(), std::int16_t(0));
-          for (int v = y0 - radius; v <= y0 + radius; ++v) {
-            std::vector<std::int16_t>& slot = slotOf(v);
-            horizontalSumsOf(v, slot.data());
-            for (std::size_t i = 0; i < cells; i += kLanes) {
-              cv::v_store(ws.cost.data() + i,
-                          cv::v_add_wrap(cv::v_load(ws.cost.data() + i), cv::v_load(slot.data() + i)));
-            }
-          }
-          for (int y = y0; y < y1; ++y) {
-            if (y > y0) {
-              // Slide the vertical window: row y + radius replaces row y - radius - 1 (same slot).
-              std::vector<std::int16_t>& slot = slotOf(y + radius);
-              horizontalSumsOf(y + radius, ws.incoming.data());
-              for (std::size_t i = 0; i < cells; i += kLanes) {
-                const v_int16x8 sum =
-                    cv::v_sub_wrap(cv::v_add_wrap(cv::v_load(ws.cost.data() + i), cv::v_load(ws.incoming.data() + i)),
-                                   cv::v_load(slot.data() + i));
-                cv::v_store(ws.cost.data() + i, sum);
-              }
-              slot.swap(ws.incoming);
-            }
-            gradientFlags(grey_left.ptr<std::uint8_t>(y), grey_right.ptr<std::uint8_t>(y), ws);
-            matchRow(disparities, occlusion, reward, slant, parameters.fill_occlusions, ws);
-            std::copy(ws.row_disparity.begin(), ws.row_disparity.end(), raw_disparity.ptr<std::int16_t>(y));
-          }
+  // One band of consecutive rows per thread (the vertical window slides within a band).
+  auto band = [&](const cv::Range& range) {
+    RowWorkspace& ws = workspaceFor(w, disparities, radius);
+    const int ring_size = 2 * radius + 1;
+    for (int stripe = range.start; stripe < range.end; ++stripe) {
+      const int y0 = int(std::int64_t(h) * stripe / threads);
+      const int y1 = int(std::int64_t(h) * (stripe + 1) / threads);
+      if (y0 >= y1) continue;
+      auto rowCost = [&](int row) {
+        fillRangeTables(grey_left.ptr<std::uint8_t>(row), grey_right.ptr<std::uint8_t>(row),
+                        gradientRow(gradient_left, row), gradientRow(gradient_right, row), ws);
+        kernels.row_cost(parameters.gradient_cost, disparities, ws);
+      };
+      auto matchAndStore = [&](int y) {
+        gradientFlags(grey_left.ptr<std::uint8_t>(y), grey_right.ptr<std::uint8_t>(y), ws);
+        kernels.match_row(disparities, occlusion, reward, slant, ws);
+        traceRow(disparities, parameters.fill_occlusions, ws);
+        std::copy(ws.row_disparity.begin(), ws.row_disparity.end(), raw_disparity.ptr<std::int16_t>(y));
+      };
+      if (radius == 0) {
+        // The classic pixel-to-pixel cost: no aggregation.
+        for (int y = y0; y < y1; ++y) {
+          rowCost(y);
+          ws.cost.swap(ws.raw);
+          matchAndStore(y);
         }
-      },
-      stripes);
+        continue;
+      }
+      auto slotOf = [&](int virtual_row) -> std::vector<std::int16_t>& {
+        return ws.ring[std::size_t((virtual_row % ring_size + ring_size) % ring_size)];
+      };
+      auto horizontalSumsOf = [&](int virtual_row, std::int16_t* target) {
+        rowCost(std::clamp(virtual_row, 0, h - 1));
+        horizontalSum(ws, target);
+      };
+      const std::size_t cells = ws.cost.size();
+      std::fill(ws.cost.begin(), ws.cost.end(), std::int16_t(0));
+      for (int v = y0 - radius; v <= y0 + radius; ++v) {
+        std::vector<std::int16_t>& slot = slotOf(v);
+        horizontalSumsOf(v, slot.data());
+        for (std::size_t i = 0; i < cells; i += kLanes) {
+          cv::v_store(ws.cost.data() + i, cv::v_add_wrap(cv::v_load(ws.cost.data() + i), cv::v_load(slot.data() + i)));
+        }
+      }
+      for (int y = y0; y < y1; ++y) {
+        if (y > y0) {
+          // Slide the vertical window: row y + radius replaces row y - radius - 1 (same slot).
+          std::vector<std::int16_t>& slot = slotOf(y + radius);
+          horizontalSumsOf(y + radius, ws.incoming.data());
+          for (std::size_t i = 0; i < cells; i += kLanes) {
+            const v_int16x8 sum =
+                cv::v_sub_wrap(cv::v_add_wrap(cv::v_load(ws.cost.data() + i), cv::v_load(ws.incoming.data() + i)),
+                               cv::v_load(slot.data() + i));
+            cv::v_store(ws.cost.data() + i, sum);
+          }
+          slot.swap(ws.incoming);
+        }
+        matchAndStore(y);
+      }
+    }
+  };
+  if (threads == 1) {
+    band(cv::Range(0, 1));
+  } else {
+    cv::parallel_for_(cv::Range(0, threads), band, threads);
+  }
 
   cv::Mat propagated;
-  propagateReliableColumns(grey_left, raw_disparity, propagated, parameters);
+  propagateReliableColumns(grey_left, raw_disparity, propagated, parameters, threads);
   cv::Mat result(h, w, CV_16U);
   for (int y = 0; y < h; ++y) {
     const std::int16_t* in = propagated.ptr<std::int16_t>(y);

@@ -1,8 +1,10 @@
 // Dense disparity speed (issue 7 target): our Birchfield-Tomasi DP vs OpenCV StereoSGBM
 // (MODE_SGBM_3WAY, block 5) on the same 640 x 480 input with 64 disparities, in the same
-// run. Input: the real Middlebury Aloe pair resized to 640 x 480. Both matchers use all
-// threads (cv::parallel_for_), so the figures are wall time (UseRealTime); the /threads:1
-// variants pin OpenCV to one thread, where CPU time is meaningful too.
+// run. Input: the real Middlebury Aloe pair resized to 640 x 480. Time = wall time
+// (UseRealTime), CPU = the whole process's CPU time over all threads (MeasureProcessCPUTime).
+//   BM_BtDp640x480/<threads>/<simd>: BtStereoParameters::threads (1 or 2), simd 0 = auto
+//     (AVX2 where the CPU has it), 1 = the 128-bit baseline;
+//   BM_Sgbm640x480/<threads>: 0 = OpenCV's default thread count, 1 = cv::setNumThreads(1).
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
@@ -56,15 +58,27 @@ BtStereoParameters btParameters() {
 }
 
 void BM_BtDp640x480(benchmark::State& state) {
-  run(state, *makeBtMatcher(btParameters()), int(state.range(0)));
+  BtStereoParameters parameters = btParameters();
+  parameters.threads = int(state.range(0));
+  parameters.simd = state.range(1) == 1 ? BtSimd::kBaseline : BtSimd::kAuto;
+  state.SetLabel(parameters.simd == BtSimd::kAuto && btAvx2Supported() ? "avx2" : "baseline");
+  run(state, *makeBtMatcher(parameters), 0);
 }
 void BM_Sgbm640x480(benchmark::State& state) {
   run(state, *makeSgbmMatcher(63), int(state.range(0)));
 }
 
-// Argument: OpenCV threads (0 = all).
-BENCHMARK(BM_BtDp640x480)->Arg(0)->Arg(1)->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Sgbm640x480)->Arg(0)->Arg(1)->UseRealTime()->Unit(benchmark::kMillisecond);
+// With --benchmark_enable_random_interleaving the repetitions of all variants alternate, so
+// that both matchers see the same machine load.
+BENCHMARK(BM_BtDp640x480)
+    ->Args({2, 0})
+    ->Args({1, 0})
+    ->Args({2, 1})
+    ->Args({1, 1})
+    ->MeasureProcessCPUTime()
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Sgbm640x480)->Arg(0)->Arg(1)->MeasureProcessCPUTime()->UseRealTime()->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace seampilot

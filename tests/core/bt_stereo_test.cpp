@@ -161,15 +161,91 @@ TEST(BtStereo, SeparatesTwoLayersAtTheirDisparities) {
 
 TEST(BtStereo, SameResultOnOneThreadAndOnAll) {
   const LayeredPair pair = layeredPair(200, 90, 4, 15, cv::Rect(60, 20, 70, 50));
+  for (const int window : {1, 3}) {
+    BtStereoParameters p;
+    p.max_disparity = 23;
+    p.cost_window = window;
+    p.threads = 1;
+    const cv::Mat one = computeBtDisparity(pair.left, pair.right, p);
+    for (const int threads : {0, 2, 7}) {
+      p.threads = threads;
+      EXPECT_EQ(cv::norm(computeBtDisparity(pair.left, pair.right, p), one, cv::NORM_INF), 0)
+          << "window " << window << " threads " << threads;
+    }
+    // The parameter alone decides: OpenCV's own setting does not matter.
+    const int previous = cv::getNumThreads();
+    cv::setNumThreads(1);
+    p.threads = 2;
+    const cv::Mat pinned = computeBtDisparity(pair.left, pair.right, p);
+    cv::setNumThreads(previous);
+    EXPECT_EQ(cv::norm(pinned, one, cv::NORM_INF), 0) << "window " << window;
+  }
+  BtStereoParameters bad;
+  bad.threads = -1;
+  EXPECT_THAT(bad.validate().message(), HasSubstr("threads"));
+  EXPECT_THROW((void)computeBtDisparity(pair.left, pair.right, bad), ContractError);
+}
+
+TEST(BtStereo, Avx2AndBaselineKernelsGiveBitIdenticalDisparities) {
+  if (!btAvx2Supported()) {
+    BtStereoParameters p;
+    p.simd = BtSimd::kAvx2;
+    EXPECT_THAT(p.validate().message(), HasSubstr("AVX2"));
+    GTEST_SKIP() << "no AVX2 on this CPU: only the baseline runs";
+  }
+  // Synthetic layers with disparity counts that are and are not multiples of the vector widths,
+  // every cost variant, and the real Aloe pair at the 64 disparities.
+  const LayeredPair pair = layeredPair(203, 70, 5, 19, cv::Rect(50, 15, 90, 40));
+  int compared = 0;
+  for (const int max_disparity : {7, 23, 31, 40}) {
+    for (const int window : {1, 3, 5}) {
+      for (const bool gradient : {false, true}) {
+        BtStereoParameters p;
+        p.max_disparity = max_disparity;
+        p.cost_window = window;
+        p.gradient_cost = gradient;
+        p.median_size = 0;
+        p.simd = BtSimd::kBaseline;
+        const cv::Mat baseline = computeBtDisparity(pair.left, pair.right, p);
+        p.simd = BtSimd::kAvx2;
+        const cv::Mat avx2 = computeBtDisparity(pair.left, pair.right, p);
+        EXPECT_EQ(cv::norm(baseline, avx2, cv::NORM_INF), 0)
+            << "max_disparity " << max_disparity << " window " << window << " gradient " << gradient;
+        ++compared;
+      }
+    }
+  }
+  EXPECT_EQ(compared, 24);
+  const auto dir = test::sharedDataDir() / "opencv-samples";
+  cv::Mat left = cv::imread((dir / "aloeL.jpg").string(), cv::IMREAD_GRAYSCALE);
+  cv::Mat right = cv::imread((dir / "aloeR.jpg").string(), cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(left.empty() || right.empty()) << "Aloe images missing in " << dir;
+  cv::resize(left, left, cv::Size(640, 480), 0, 0, cv::INTER_AREA);
+  cv::resize(right, right, cv::Size(640, 480), 0, 0, cv::INTER_AREA);
   BtStereoParameters p;
-  p.max_disparity = 23;
-  p.cost_window = 3;
-  const cv::Mat all = computeBtDisparity(pair.left, pair.right, p);
-  const int threads = cv::getNumThreads();
-  cv::setNumThreads(1);
-  const cv::Mat one = computeBtDisparity(pair.left, pair.right, p);
-  cv::setNumThreads(threads);
-  EXPECT_EQ(cv::norm(all, one, cv::NORM_INF), 0);
+  p.simd = BtSimd::kBaseline;
+  const cv::Mat baseline = computeBtDisparity(left, right, p);
+  p.simd = BtSimd::kAvx2;
+  const cv::Mat avx2 = computeBtDisparity(left, right, p);
+  EXPECT_EQ(cv::norm(baseline, avx2, cv::NORM_INF), 0);
+  EXPECT_GT(cv::countNonZero(avx2), 640 * 480 / 2);  // not two empty images
+}
+
+TEST(BtStereo, ReusedWorkspacesDoNotLeakBetweenSizes) {
+  // Each thread keeps its buffers between calls; a call at another size or disparity range
+  // in between must not change the next result.
+  const LayeredPair large = layeredPair(240, 80, 6, 20, cv::Rect(70, 20, 80, 40));
+  const LayeredPair small = layeredPair(150, 60, 3, 12, cv::Rect(40, 10, 50, 30));
+  BtStereoParameters p;
+  p.max_disparity = 31;
+  p.threads = 1;
+  const cv::Mat first = computeBtDisparity(large.left, large.right, p);
+  BtStereoParameters other = p;
+  other.max_disparity = 15;
+  other.cost_window = 3;
+  (void)computeBtDisparity(small.left, small.right, other);
+  (void)computeBtDisparity(small.left, small.right, p);
+  EXPECT_EQ(cv::norm(computeBtDisparity(large.left, large.right, p), first, cv::NORM_INF), 0);
 }
 
 TEST(BtStereo, ColumnPostProcessingFillsShortRunsFromReliableOnes) {

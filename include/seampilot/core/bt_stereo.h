@@ -15,8 +15,10 @@
 //     pixels protected by the buffer factor.
 //
 // Output as OpenCV's matchers: CV_16U, disparity x 16, 0 = unknown (so disparity 0, a
-// point at infinity, reads as unknown too). Rows are independent: the DP runs on all
-// threads (cv::parallel_for_), the inner loops over disparities on 128-bit SIMD.
+// point at infinity, reads as unknown too). Rows are independent: bands of rows run on
+// `threads` threads (cv::parallel_for_), the inner loops over disparities on AVX2 when the
+// CPU has it (chosen at run time), else on OpenCV's 128-bit intrinsics (SSE2 / NEON); both
+// give the same disparities bit for bit.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -24,6 +26,16 @@
 #include "seampilot/core/error.h"
 
 namespace seampilot {
+
+// Which vector code runs the cost volume and the DP (the result is the same).
+enum class BtSimd {
+  kAuto,      // AVX2 when the CPU has it, else the baseline
+  kBaseline,  // 128-bit (SSE2 / NEON)
+  kAvx2,      // 256-bit; parameters do not validate on a CPU without AVX2
+};
+
+// Whether this build and CPU can run the AVX2 kernels.
+bool btAvx2Supported();
 
 // The seed's five parameters (seed 001 §4.1.2) and two extensions. Intensities in grey
 // levels of 8-bit images.
@@ -55,6 +67,12 @@ struct BtStereoParameters {
   // Left-occluded pixels take the disparity of their background neighbour (the smaller one)
   // instead of staying unknown.
   bool fill_occlusions = true;
+
+  // Execution only (the disparities do not depend on them): the rows are split into this
+  // many bands run in parallel (0 = cv::getNumThreads(); 1 = on the calling thread only),
+  // and the vector code used.
+  int threads = 0;
+  BtSimd simd = BtSimd::kAuto;
 
   // Names the field and the allowed range.
   [[nodiscard]] Status validate() const;
