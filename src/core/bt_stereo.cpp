@@ -97,6 +97,7 @@ struct RowWorkspace {
   // Per-row intensity tables (rangeTables), table_stride bytes each, padded for the loads.
   std::vector<std::uint8_t> tables;
   std::size_t table_stride = 0;
+  std::vector<std::uint8_t> scratch;            // 3 W bytes for the reversed tables
   std::vector<std::int16_t> raw;                // W x lanes_total
   std::vector<std::vector<std::int16_t>> ring;  // horizontal sums per virtual row
   std::vector<std::int16_t> cost;               // vertical sum of the ring
@@ -118,6 +119,7 @@ struct RowWorkspace {
     const std::size_t cells = std::size_t(w) * lanes_total;
     table_stride = std::size_t(w + lanes_total + 2 * kPad);
     tables.assign(12 * table_stride, 0);
+    scratch.resize(3 * std::size_t(w));
     raw.resize(cells);
     ring.assign(r > 0 ? 2 * r + 1 : 0, std::vector<std::int16_t>(cells));
     cost.resize(cells);
@@ -152,16 +154,35 @@ RowWorkspace& workspaceFor(int w, int disparities, int radius) {
 
 // The intensity range of a row's linear interpolant around each pixel: [min, max] of the
 // pixel and the half-way values to its neighbours (rounded down), for BT's dissimilarity.
+// Reversed tables (index W-1-i) are made forward in `scratch` (3 W bytes) and copied back to
+// front, so that both loops vectorise.
 void rangeTables(const std::uint8_t* row, int w, std::uint8_t* value, std::uint8_t* low, std::uint8_t* high,
-                 bool reversed) {
-  for (int i = 0; i < w; ++i) {
+                 bool reversed, std::uint8_t* scratch) {
+  std::uint8_t* v = reversed ? scratch : value;
+  std::uint8_t* lo = reversed ? scratch + w : low;
+  std::uint8_t* hi = reversed ? scratch + 2 * w : high;
+  auto at = [&](int i, int minus_neighbour, int plus_neighbour) {
     const int c = row[i];
-    const int minus = (c + row[std::max(i - 1, 0)]) >> 1;
-    const int plus = (c + row[std::min(i + 1, w - 1)]) >> 1;
-    const int k = reversed ? w - 1 - i : i;
-    value[k] = std::uint8_t(c);
-    low[k] = std::uint8_t(std::min({c, minus, plus}));
-    high[k] = std::uint8_t(std::max({c, minus, plus}));
+    const int minus = (c + minus_neighbour) >> 1;
+    const int plus = (c + plus_neighbour) >> 1;
+    v[i] = std::uint8_t(c);
+    lo[i] = std::uint8_t(std::min(c, std::min(minus, plus)));
+    hi[i] = std::uint8_t(std::max(c, std::max(minus, plus)));
+  };
+  at(0, row[0], row[std::min(1, w - 1)]);
+  for (int i = 1; i < w - 1; ++i) {
+    const int c = row[i];
+    const int minus = (c + row[i - 1]) >> 1;
+    const int plus = (c + row[i + 1]) >> 1;
+    v[i] = std::uint8_t(c);
+    lo[i] = std::uint8_t(std::min(c, std::min(minus, plus)));
+    hi[i] = std::uint8_t(std::max(c, std::max(minus, plus)));
+  }
+  if (w > 1) at(w - 1, row[w - 2], row[w - 1]);
+  if (reversed) {
+    std::reverse_copy(v, v + w, value);
+    std::reverse_copy(lo, lo + w, low);
+    std::reverse_copy(hi, hi + w, high);
   }
 }
 
@@ -171,11 +192,12 @@ void fillRangeTables(const std::uint8_t* left, const std::uint8_t* right, const 
   const int w = ws.width;
   std::uint8_t* t = ws.tables.data();
   const std::size_t stride = ws.table_stride;
-  rangeTables(left, w, t, t + stride, t + 2 * stride, false);
-  rangeTables(right, w, t + 3 * stride, t + 4 * stride, t + 5 * stride, true);
+  std::uint8_t* scratch = ws.scratch.data();
+  rangeTables(left, w, t, t + stride, t + 2 * stride, false, scratch);
+  rangeTables(right, w, t + 3 * stride, t + 4 * stride, t + 5 * stride, true, scratch);
   if (gradient_left != nullptr) {
-    rangeTables(gradient_left, w, t + 6 * stride, t + 7 * stride, t + 8 * stride, false);
-    rangeTables(gradient_right, w, t + 9 * stride, t + 10 * stride, t + 11 * stride, true);
+    rangeTables(gradient_left, w, t + 6 * stride, t + 7 * stride, t + 8 * stride, false, scratch);
+    rangeTables(gradient_right, w, t + 9 * stride, t + 10 * stride, t + 11 * stride, true, scratch);
   }
 }
 
@@ -208,23 +230,18 @@ void gradientFlags(const std::uint8_t* left, const std::uint8_t* right, RowWorks
   const int w = ws.width;
   // A left pixel lies left of an intensity gradient when its row varies over [x, x + 2]; a
   // right pixel right of one when its row varies over [r - 2, r] (BT).
-  for (int x = 0; x < w; ++x) {
-    int low = 255, high = 0;
-    for (int i = x; i <= std::min(x + 2, w - 1); ++i) {
-      low = std::min(low, int(left[i]));
-      high = std::max(high, int(left[i]));
-    }
-    ws.left_gradient[x] = high - low >= kGradientThreshold;
-  }
+  auto varies = [](int a, int b, int c) {
+    return std::max(a, std::max(b, c)) - std::min(a, std::min(b, c)) >= kGradientThreshold;
+  };
+  std::uint8_t* left_gradient = ws.left_gradient.data();
+  for (int x = 0; x + 2 < w; ++x) left_gradient[x] = varies(left[x], left[x + 1], left[x + 2]);
+  for (int x = std::max(w - 2, 0); x < w; ++x)
+    left_gradient[x] = varies(left[x], left[std::min(x + 1, w - 1)], left[x]);
   std::fill(ws.right_penalty_rev.begin(), ws.right_penalty_rev.end(), kForbidden);
-  for (int r = 0; r < w; ++r) {
-    int low = 255, high = 0;
-    for (int i = std::max(r - 2, 0); i <= r; ++i) {
-      low = std::min(low, int(right[i]));
-      high = std::max(high, int(right[i]));
-    }
-    ws.right_penalty_rev[w - 1 - r] = high - low >= kGradientThreshold ? 0 : kForbidden;
-  }
+  std::int16_t* penalty = ws.right_penalty_rev.data() + (w - 1);  // penalty[-r] for right pixel r
+  for (int r = 0; r < std::min(2, w); ++r)
+    penalty[-r] = varies(right[0], right[std::max(r - 1, 0)], right[r]) ? 0 : kForbidden;
+  for (int r = 2; r < w; ++r) penalty[-r] = varies(right[r - 2], right[r - 1], right[r]) ? 0 : kForbidden;
 }
 
 // Choice codes in `choices`: bits 0-1 how the match state was reached (0 same disparity from
@@ -496,19 +513,28 @@ void traceRow(int disparities, bool fill_occlusions, RowWorkspace& ws) {
   }
 }
 
+// The whole-image buffers of one call, kept per calling thread so that a live view does not
+// allocate (and page-fault) them anew every frame; cv::Mat::create reuses them at the same size.
+struct FrameBuffers {
+  cv::Mat sobel, gradient_left, gradient_right, raw_disparity;
+  cv::Mat high, low, variation, variation_t, input_t, output_t, propagated, unfiltered;
+};
+
 // BT's post-processing along columns (see the header).
 void propagateReliableColumns(const cv::Mat& grey_left, const cv::Mat& input, cv::Mat& output,
-                              const BtStereoParameters& parameters, int threads) {
+                              const BtStereoParameters& parameters, int threads, FrameBuffers& buffers) {
   // Vertical intensity variation over 3 pixels (max - min), then everything transposed so
   // that the columns are contiguous rows.
-  const cv::Mat kernel = cv::Mat::ones(3, 1, CV_8U);
-  cv::Mat high, low;
-  cv::dilate(grey_left, high, kernel, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
-  cv::erode(grey_left, low, kernel, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
-  cv::Mat variation_t, input_t;
-  cv::transpose(high - low, variation_t);
-  cv::transpose(input, input_t);
-  cv::Mat output_t = input_t.clone();
+  static const cv::Mat kernel = cv::Mat::ones(3, 1, CV_8U);
+  cv::dilate(grey_left, buffers.high, kernel, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+  cv::erode(grey_left, buffers.low, kernel, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+  cv::subtract(buffers.high, buffers.low, buffers.variation);
+  const cv::Mat& variation_t = buffers.variation_t;
+  const cv::Mat& input_t = buffers.input_t;
+  cv::transpose(buffers.variation, buffers.variation_t);
+  cv::transpose(input, buffers.input_t);
+  buffers.input_t.copyTo(buffers.output_t);
+  cv::Mat& output_t = buffers.output_t;
   const int h = input_t.cols;  // pixels per column
   auto body = [&](const cv::Range& columns) {
     thread_local std::vector<int> run;
@@ -561,16 +587,14 @@ cv::Mat toGrey8(const cv::Mat& image, const char* name) {
 
 // Horizontal derivative as an 8-bit image (128 = flat): the same dissimilarity on it is
 // insensitive to brightness offsets between the cameras.
-cv::Mat horizontalGradient(const cv::Mat& grey) {
-  cv::Mat sobel;
+void horizontalGradient(const cv::Mat& grey, cv::Mat& sobel, cv::Mat& result) {
   cv::Sobel(grey, sobel, CV_16S, 1, 0, 3, 1, 0, cv::BORDER_REPLICATE);
-  cv::Mat result(grey.size(), CV_8U);
+  result.create(grey.size(), CV_8U);
   for (int y = 0; y < grey.rows; ++y) {
     const std::int16_t* in = sobel.ptr<std::int16_t>(y);
     std::uint8_t* out = result.ptr<std::uint8_t>(y);
     for (int x = 0; x < grey.cols; ++x) out[x] = std::uint8_t(128 + 2 * std::clamp<int>(in[x], -63, 63));
   }
-  return result;
 }
 
 }  // namespace
@@ -593,10 +617,13 @@ cv::Mat computeBtDisparity(const cv::Mat& left, const cv::Mat& right, const BtSt
   const int area = parameters.cost_window * parameters.cost_window * (parameters.gradient_cost ? 2 : 1);
   const Kernels kernels = kernelsFor(parameters.simd);
   const int threads = std::max(1, std::min(h, parameters.threads > 0 ? parameters.threads : cv::getNumThreads()));
-  cv::Mat gradient_left, gradient_right;
+  thread_local FrameBuffers buffers;
+  cv::Mat gradient_left, gradient_right;  // empty without the gradient term
   if (parameters.gradient_cost) {
-    gradient_left = horizontalGradient(grey_left);
-    gradient_right = horizontalGradient(grey_right);
+    horizontalGradient(grey_left, buffers.sobel, buffers.gradient_left);
+    horizontalGradient(grey_right, buffers.sobel, buffers.gradient_right);
+    gradient_left = buffers.gradient_left;
+    gradient_right = buffers.gradient_right;
   }
   // Costs are dissimilarity x 2 summed over the window: scale the penalties alike.
   const int occlusion = 2 * area * parameters.occlusion_penalty;
@@ -606,7 +633,8 @@ cv::Mat computeBtDisparity(const cv::Mat& left, const cv::Mat& right, const BtSt
   auto gradientRow = [](const cv::Mat& gradient, int row) -> const std::uint8_t* {
     return gradient.empty() ? nullptr : gradient.ptr<std::uint8_t>(row);
   };
-  cv::Mat raw_disparity(h, w, CV_16S);
+  buffers.raw_disparity.create(h, w, CV_16S);
+  cv::Mat& raw_disparity = buffers.raw_disparity;
   // One band of consecutive rows per thread (the vertical window slides within a band).
   auto band = [&](const cv::Range& range) {
     RowWorkspace& ws = workspaceFor(w, disparities, radius);
@@ -674,19 +702,17 @@ cv::Mat computeBtDisparity(const cv::Mat& left, const cv::Mat& right, const BtSt
     cv::parallel_for_(cv::Range(0, threads), band, threads);
   }
 
-  cv::Mat propagated;
-  propagateReliableColumns(grey_left, raw_disparity, propagated, parameters, threads);
+  propagateReliableColumns(grey_left, raw_disparity, buffers.propagated, parameters, threads, buffers);
+  // The returned image is the only allocation per frame.
   cv::Mat result(h, w, CV_16U);
+  cv::Mat& scaled = parameters.median_size > 0 ? buffers.unfiltered : result;
+  scaled.create(h, w, CV_16U);
   for (int y = 0; y < h; ++y) {
-    const std::int16_t* in = propagated.ptr<std::int16_t>(y);
-    std::uint16_t* out = result.ptr<std::uint16_t>(y);
+    const std::int16_t* in = buffers.propagated.ptr<std::int16_t>(y);
+    std::uint16_t* out = scaled.ptr<std::uint16_t>(y);
     for (int x = 0; x < w; ++x) out[x] = in[x] > 0 ? std::uint16_t(in[x] * 16) : 0;
   }
-  if (parameters.median_size > 0) {
-    cv::Mat filtered;
-    cv::medianBlur(result, filtered, parameters.median_size);
-    result = filtered;
-  }
+  if (parameters.median_size > 0) cv::medianBlur(scaled, result, parameters.median_size);
   return result;
 }
 
