@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstdlib>
 #include <limits>
 #include <memory>
 #include <opencv2/core/hal/intrin.hpp>
@@ -518,7 +519,40 @@ void traceRow(int disparities, bool fill_occlusions, RowWorkspace& ws) {
 struct FrameBuffers {
   cv::Mat sobel, gradient_left, gradient_right, raw_disparity;
   cv::Mat high, low, variation, variation_t, input_t, output_t, propagated, unfiltered;
+  cv::Mat mirrored_left, mirrored_right, mirrored_gradient_left, mirrored_gradient_right, mirrored_disparity;
 };
+
+// Left-right check: left matches (x, d) whose right pixel x - d has no match within 1 px of d
+// in the right-reference pass (`mirrored`: row mirrored, disparities as they are) become
+// unknown; with `fill` they take the smaller (background) disparity of the nearest kept
+// matches on their row, as occlusions do.
+void keepConsistentMatches(cv::Mat& left_disparity, const cv::Mat& mirrored, bool fill) {
+  const int w = left_disparity.cols;
+  for (int y = 0; y < left_disparity.rows; ++y) {
+    std::int16_t* out = left_disparity.ptr<std::int16_t>(y);
+    const std::int16_t* back = mirrored.ptr<std::int16_t>(y);
+    for (int x = 0; x < w; ++x) {
+      const int d = out[x];
+      if (d < 0) continue;
+      const int r = x - d;
+      const int back_d = r >= 0 ? back[w - 1 - r] : -1;
+      if (back_d < 0 || std::abs(back_d - d) > 1) out[x] = -1;
+    }
+    if (!fill) continue;
+    int previous = -1;  // last kept disparity on the left
+    for (int x = 0; x < w;) {
+      if (out[x] >= 0) {
+        previous = out[x++];
+        continue;
+      }
+      int end = x;
+      while (end < w && out[end] < 0) ++end;
+      const int next = end < w ? out[end] : -1;
+      const int value = previous < 0 ? next : (next < 0 ? previous : std::min(previous, next));
+      for (; x < end; ++x) out[x] = std::int16_t(value);
+    }
+  }
+}
 
 // BT's post-processing along columns (see the header).
 void propagateReliableColumns(const cv::Mat& grey_left, const cv::Mat& input, cv::Mat& output,
@@ -633,8 +667,14 @@ cv::Mat computeBtDisparity(const cv::Mat& left, const cv::Mat& right, const BtSt
   auto gradientRow = [](const cv::Mat& gradient, int row) -> const std::uint8_t* {
     return gradient.empty() ? nullptr : gradient.ptr<std::uint8_t>(row);
   };
-  buffers.raw_disparity.create(h, w, CV_16S);
-  cv::Mat& raw_disparity = buffers.raw_disparity;
+  // The pass being run: left image as reference, or (left-right check) the mirrored pair with
+  // the right image as reference.
+  const cv::Mat* pass_left = &grey_left;
+  const cv::Mat* pass_right = &grey_right;
+  const cv::Mat* pass_gradient_left = &gradient_left;
+  const cv::Mat* pass_gradient_right = &gradient_right;
+  cv::Mat* pass_out = &buffers.raw_disparity;
+  bool pass_fill = parameters.fill_occlusions && !parameters.left_right_check;
   // One band of consecutive rows per thread (the vertical window slides within a band).
   auto band = [&](const cv::Range& range) {
     RowWorkspace& ws = workspaceFor(w, disparities, radius);
@@ -644,15 +684,15 @@ cv::Mat computeBtDisparity(const cv::Mat& left, const cv::Mat& right, const BtSt
       const int y1 = int(std::int64_t(h) * (stripe + 1) / threads);
       if (y0 >= y1) continue;
       auto rowCost = [&](int row) {
-        fillRangeTables(grey_left.ptr<std::uint8_t>(row), grey_right.ptr<std::uint8_t>(row),
-                        gradientRow(gradient_left, row), gradientRow(gradient_right, row), ws);
+        fillRangeTables(pass_left->ptr<std::uint8_t>(row), pass_right->ptr<std::uint8_t>(row),
+                        gradientRow(*pass_gradient_left, row), gradientRow(*pass_gradient_right, row), ws);
         kernels.row_cost(parameters.gradient_cost, disparities, ws);
       };
       auto matchAndStore = [&](int y) {
-        gradientFlags(grey_left.ptr<std::uint8_t>(y), grey_right.ptr<std::uint8_t>(y), ws);
+        gradientFlags(pass_left->ptr<std::uint8_t>(y), pass_right->ptr<std::uint8_t>(y), ws);
         kernels.match_row(disparities, occlusion, reward, slant, ws);
-        traceRow(disparities, parameters.fill_occlusions, ws);
-        std::copy(ws.row_disparity.begin(), ws.row_disparity.end(), raw_disparity.ptr<std::int16_t>(y));
+        traceRow(disparities, pass_fill, ws);
+        std::copy(ws.row_disparity.begin(), ws.row_disparity.end(), pass_out->ptr<std::int16_t>(y));
       };
       if (radius == 0) {
         // The classic pixel-to-pixel cost: no aggregation.
@@ -696,11 +736,37 @@ cv::Mat computeBtDisparity(const cv::Mat& left, const cv::Mat& right, const BtSt
       }
     }
   };
-  if (threads == 1) {
-    band(cv::Range(0, 1));
-  } else {
-    cv::parallel_for_(cv::Range(0, threads), band, threads);
+  auto runPass = [&] {
+    pass_out->create(h, w, CV_16S);
+    if (threads == 1) {
+      band(cv::Range(0, 1));
+    } else {
+      cv::parallel_for_(cv::Range(0, threads), band, threads);
+    }
+  };
+  runPass();
+  if (parameters.left_right_check) {
+    // The same DP with the right image as reference: mirrored, the right image becomes a
+    // left one. A left match (x, d) is kept when the right pixel x - d matched back to
+    // within 1 px of d (BT's matching is one-to-one along a row only within one pass).
+    cv::flip(grey_right, buffers.mirrored_left, 1);
+    cv::flip(grey_left, buffers.mirrored_right, 1);
+    cv::Mat mirrored_gradient_left, mirrored_gradient_right;
+    if (parameters.gradient_cost) {
+      horizontalGradient(buffers.mirrored_left, buffers.sobel, buffers.mirrored_gradient_left);
+      horizontalGradient(buffers.mirrored_right, buffers.sobel, buffers.mirrored_gradient_right);
+      mirrored_gradient_left = buffers.mirrored_gradient_left;
+      mirrored_gradient_right = buffers.mirrored_gradient_right;
+    }
+    pass_left = &buffers.mirrored_left;
+    pass_right = &buffers.mirrored_right;
+    pass_gradient_left = &mirrored_gradient_left;
+    pass_gradient_right = &mirrored_gradient_right;
+    pass_out = &buffers.mirrored_disparity;
+    runPass();
+    keepConsistentMatches(buffers.raw_disparity, buffers.mirrored_disparity, parameters.fill_occlusions);
   }
+  const cv::Mat& raw_disparity = buffers.raw_disparity;
 
   propagateReliableColumns(grey_left, raw_disparity, buffers.propagated, parameters, threads, buffers);
   // The returned image is the only allocation per frame.

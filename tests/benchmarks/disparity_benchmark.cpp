@@ -2,8 +2,9 @@
 // (MODE_SGBM_3WAY, block 5) on the same 640 x 480 input with 64 disparities, in the same
 // run. Input: the real Middlebury Aloe pair resized to 640 x 480. Time = wall time
 // (UseRealTime), CPU = the whole process's CPU time over all threads (MeasureProcessCPUTime).
-//   BM_BtDp640x480/<threads>/<simd>: BtStereoParameters::threads (1 or 2), simd 0 = auto
-//     (AVX2 where the CPU has it), 1 = the 128-bit baseline;
+//   BM_BtDp640x480/<threads>/<variant>: BtStereoParameters::threads (1 or 2); variant 0 = the
+//     defaults (AVX2 where the CPU has it), 1 = the 128-bit baseline, 2 = defaults plus
+//     left_right_check;
 //   BM_Sgbm640x480/<threads>: 0 = OpenCV's default thread count, 1 = cv::setNumThreads(1).
 #include <benchmark/benchmark.h>
 
@@ -11,6 +12,7 @@
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string>
 
 #include "seampilot/core/disparity.h"
 
@@ -61,7 +63,9 @@ void BM_BtDp640x480(benchmark::State& state) {
   BtStereoParameters parameters = btParameters();
   parameters.threads = int(state.range(0));
   parameters.simd = state.range(1) == 1 ? BtSimd::kBaseline : BtSimd::kAuto;
-  state.SetLabel(parameters.simd == BtSimd::kAuto && btAvx2Supported() ? "avx2" : "baseline");
+  parameters.left_right_check = state.range(1) == 2;
+  state.SetLabel(std::string(parameters.simd == BtSimd::kAuto && btAvx2Supported() ? "avx2" : "baseline") +
+                 (parameters.left_right_check ? " left-right check" : ""));
   run(state, *makeBtMatcher(parameters), 0);
 }
 void BM_Sgbm640x480(benchmark::State& state) {
@@ -75,6 +79,7 @@ BENCHMARK(BM_BtDp640x480)
     ->Args({1, 0})
     ->Args({2, 1})
     ->Args({1, 1})
+    ->Args({2, 2})
     ->MeasureProcessCPUTime()
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);

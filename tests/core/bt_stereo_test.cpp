@@ -231,6 +231,36 @@ TEST(BtStereo, Avx2AndBaselineKernelsGiveBitIdenticalDisparities) {
   EXPECT_GT(cv::countNonZero(avx2), 640 * 480 / 2);  // not two empty images
 }
 
+TEST(BtStereo, LeftRightCheckLeavesTheOccludedStripUnknownOrFilled) {
+  // Square at 22 px over a background at 6 px: the 16 px left of the square are seen by the
+  // left camera only.
+  const LayeredPair pair = layeredPair(320, 200, 6, 22, cv::Rect(110, 50, 110, 100));
+  BtStereoParameters p;
+  p.max_disparity = 31;
+  p.left_right_check = true;
+  p.fill_occlusions = false;
+  p.median_size = 0;
+  const cv::Mat unfilled = computeBtDisparity(pair.left, pair.right, p);
+  int strip = 0, strip_unknown = 0;
+  for (int y = 60; y < 140; ++y) {
+    for (int x = 95; x < 109; ++x) {
+      ++strip;
+      strip_unknown += unfilled.at<std::uint16_t>(y, x) == 0;
+    }
+  }
+  const DisparityAccuracy visible = evaluateDisparity(unfilled, pair.truth, 1.0);
+  std::printf("left-right check: strip %d of %d unknown; visible bad %.4f, density %.3f\n", strip_unknown, strip,
+              visible.bad_rate_estimated, visible.density);
+  EXPECT_GE(strip_unknown, strip * 9 / 10);
+  EXPECT_LE(visible.bad_rate_estimated, 0.01);
+  EXPECT_GE(visible.density, 0.97);
+  p.fill_occlusions = true;
+  p.median_size = 5;
+  const cv::Mat filled = computeBtDisparity(pair.left, pair.right, p);
+  EXPECT_LE(evaluateDisparity(filled, pair.truth, 1.0).bad_rate, 0.02);
+  EXPECT_EQ(filled.at<std::uint16_t>(100, 104), 6 * 16);  // the strip takes the background
+}
+
 TEST(BtStereo, ReusedWorkspacesDoNotLeakBetweenSizes) {
   // Each thread keeps its buffers between calls; a call at another size or disparity range
   // in between must not change the next result.
@@ -312,17 +342,63 @@ TEST(DisparityAloe, BirchfieldTomasiAndSgbmBadPixelRatesAtHalfSize) {
   EXPECT_LE(bt_accuracy.bad_rate, 1.5 * sgbm_accuracy.bad_rate);
 }
 
-// The target on SGBM's own estimates only (SGBM leaves 27 % unestimated, BT fills
-// everything): measured BT 0.0764 vs 1.5 x 0.0486 = 0.0729, not met yet.
-TEST(DisparityAloe, DISABLED_BirchfieldTomasiWithinOneAndAHalfOfSgbmOnSgbmsEstimates) {
+// Ground truth kept only where `estimate` has a value: the other matcher is then scored on
+// exactly the pixels this one estimated.
+cv::Mat truthWhereEstimated(const cv::Mat& truth, const cv::Mat& estimate) {
+  cv::Mat masked = truth.clone();
+  masked.setTo(cv::Scalar(0), estimate == 0);
+  return masked;
+}
+
+// The strict form of the target: SGBM leaves a quarter of Aloe unestimated (occlusions,
+// weak texture, its left-right and uniqueness checks), so BT-DP is scored on the same
+// pixels SGBM estimated, against SGBM's rate on them.
+TEST(DisparityAloe, BirchfieldTomasiWithinOneAndAHalfOfSgbmOnSgbmsEstimates) {
   const AloeHalf& aloe = aloeHalf();
   ASSERT_FALSE(aloe.left.empty());
   BtStereoParameters p;
   p.max_disparity = 111;
-  const DisparityAccuracy bt = evaluateDisparity(makeBtMatcher(p)->compute(aloe.left, aloe.right), aloe.truth, 0.5);
+  const cv::Mat bt_disparity = makeBtMatcher(p)->compute(aloe.left, aloe.right);
+  const cv::Mat sgbm_disparity = makeSgbmMatcher(111)->compute(aloe.left, aloe.right);
+  const cv::Mat sgbm_pixels = truthWhereEstimated(aloe.truth, sgbm_disparity);
+  const DisparityAccuracy bt = evaluateDisparity(bt_disparity, sgbm_pixels, 0.5);
+  const DisparityAccuracy sgbm = evaluateDisparity(sgbm_disparity, sgbm_pixels, 0.5);
+  std::printf("Aloe half size, on the %lld pixels SGBM estimated: BT-DP %.4f (density %.3f), SGBM %.4f\n", bt.known,
+              bt.bad_rate, bt.density, sgbm.bad_rate);
+  // Measured 2026-12-13: BT 0.0465 (density 1.000) vs SGBM 0.0486 on 250,731 pixels.
+  EXPECT_EQ(sgbm.unestimated, 0);
+  EXPECT_GE(bt.density, 0.99);
+  EXPECT_LE(bt.bad_rate, 0.050);
+  EXPECT_LE(bt.bad_rate, 1.5 * sgbm.bad_rate);
+}
+
+// Each matcher on its own estimates: BT-DP without occlusion filling leaves its left-occluded
+// pixels unknown (and, with the left-right check, the matches the right-reference pass does
+// not confirm), as SGBM leaves what its checks reject.
+TEST(DisparityAloe, UnfilledBirchfieldTomasiAgainstSgbmEachOnItsOwnEstimates) {
+  const AloeHalf& aloe = aloeHalf();
+  ASSERT_FALSE(aloe.left.empty());
+  BtStereoParameters p;
+  p.max_disparity = 111;
+  p.fill_occlusions = false;
+  const DisparityAccuracy bt = evaluateDisparity(computeBtDisparity(aloe.left, aloe.right, p), aloe.truth, 0.5);
+  p.left_right_check = true;
+  const DisparityAccuracy checked = evaluateDisparity(computeBtDisparity(aloe.left, aloe.right, p), aloe.truth, 0.5);
   const DisparityAccuracy sgbm =
       evaluateDisparity(makeSgbmMatcher(111)->compute(aloe.left, aloe.right), aloe.truth, 0.5);
-  EXPECT_LE(bt.bad_rate_estimated, 1.5 * sgbm.bad_rate_estimated);
+  std::printf(
+      "Aloe half size, own estimates: BT-DP unfilled %.4f (density %.3f), + left-right check %.4f (density "
+      "%.3f), SGBM %.4f (density %.3f)\n",
+      bt.bad_rate_estimated, bt.density, checked.bad_rate_estimated, checked.density, sgbm.bad_rate_estimated,
+      sgbm.density);
+  // Measured 2026-12-13: 0.0367 (0.862), 0.0300 (0.851), SGBM 0.0486 (0.730).
+  EXPECT_LE(bt.bad_rate_estimated, 0.040);
+  EXPECT_GE(bt.density, 0.84);
+  EXPECT_LE(checked.bad_rate_estimated, 0.033);
+  EXPECT_GE(checked.density, 0.83);
+  EXPECT_LT(checked.bad_rate_estimated, bt.bad_rate_estimated);  // the check removes more bad than good
+  EXPECT_GT(checked.density, sgbm.density);
+  EXPECT_LE(checked.bad_rate_estimated, 1.5 * sgbm.bad_rate_estimated);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -67,6 +67,9 @@ struct BtStereoParameters {
   // Left-occluded pixels take the disparity of their background neighbour (the smaller one)
   // instead of staying unknown.
   bool fill_occlusions = true;
+  // Extension: a second DP with the right image as reference; left matches it does not confirm
+  // (to within 1 px) are unknown, or filled as occlusions with fill_occlusions. Twice the time.
+  bool left_right_check = false;
 
   // Execution only (the disparities do not depend on them): the rows are split into this
   // many bands run in parallel (0 = cv::getNumThreads(); 1 = on the calling thread only),
