@@ -311,7 +311,8 @@ Status runPsvs(const PsvsArguments& a, std::ostream& out) {
 
 constexpr const char* kBoardHelp =
     "board: chessboard:COLSxROWS:SQUARE_MM (inner corners), circles:COLSxROWS:SPACING_MM, "
-    "acircles:COLSxROWS:SPACING_MM, charuco:COLSxROWS:SQUARE_MM:MARKER_MM";
+    "acircles:COLSxROWS:SPACING_MM, charuco:COLSxROWS:SQUARE_MM[:MARKER_MM[:DICT]] (inner corners; marker "
+    "0.75 of the square and the smallest DICT_4X4_* by default)";
 
 }  // namespace
 

@@ -82,6 +82,67 @@ Eigen::Matrix3d fundamentalMatrix(const StereoRig& rig) {
   return k2.inverse().transpose() * tx * r * k1.inverse();
 }
 
+Status checkDetectionPoints(const BoardSpec& board, const std::string& name, const BoardDetection& detection) {
+  const std::string prefix = "view '" + name + "': ";
+  const auto& ids = detection.point_ids;
+  if (ids.empty()) {
+    if (static_cast<int>(detection.image_points.size()) != board.pointCount()) {
+      return Status::error(prefix + std::to_string(detection.image_points.size()) + " points detected, board " +
+                           board.toString() + " has " + std::to_string(board.pointCount()));
+    }
+    return Status::ok();
+  }
+  if (ids.size() != detection.image_points.size()) {
+    return Status::error(prefix + std::to_string(ids.size()) + " point ids for " +
+                         std::to_string(detection.image_points.size()) + " points");
+  }
+  for (size_t i = 0; i < ids.size(); ++i) {
+    if (ids[i] < 0 || ids[i] >= board.pointCount()) {
+      return Status::error(prefix + "point id " + std::to_string(ids[i]) + " is not a corner of board " +
+                           board.toString() + " (0.." + std::to_string(board.pointCount() - 1) + ")");
+    }
+    if (i > 0 && ids[i] <= ids[i - 1]) return Status::error(prefix + "point ids are not ascending");
+  }
+  if (static_cast<int>(ids.size()) < kMinPartialBoardPoints) {
+    return Status::error(prefix + std::to_string(ids.size()) + " corners, at least " +
+                         std::to_string(kMinPartialBoardPoints) + " are needed");
+  }
+  if (boardPointsCollinear(board.objectPointsOf(ids))) return Status::error(prefix + "all corners lie on one line");
+  return Status::ok();
+}
+
+// The two detections restricted to the board points both hold (ascending ids).
+void keepCommonPoints(BoardDetection& left, BoardDetection& right) {
+  if (left.point_ids.empty() && right.point_ids.empty()) return;
+  auto idsOf = [](const BoardDetection& d) {
+    if (!d.point_ids.empty()) return d.point_ids;
+    std::vector<int> all(d.image_points.size());
+    for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+    return all;
+  };
+  const std::vector<int> left_ids = idsOf(left), right_ids = idsOf(right);
+  BoardDetection new_left = left, new_right = right;
+  new_left.point_ids.clear();
+  new_left.image_points.clear();
+  new_right.point_ids.clear();
+  new_right.image_points.clear();
+  size_t a = 0, b = 0;
+  while (a < left_ids.size() && b < right_ids.size()) {
+    if (left_ids[a] < right_ids[b]) {
+      ++a;
+    } else if (right_ids[b] < left_ids[a]) {
+      ++b;
+    } else {
+      new_left.point_ids.push_back(left_ids[a]);
+      new_left.image_points.push_back(left.image_points[a++]);
+      new_right.point_ids.push_back(right_ids[b]);
+      new_right.image_points.push_back(right.image_points[b++]);
+    }
+  }
+  left = std::move(new_left);
+  right = std::move(new_right);
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------
@@ -140,13 +201,10 @@ Result<IntrinsicsCalibration> calibrateIntrinsics(const BoardSpec& board, const 
       result.skipped_views.push_back(view.name);
       continue;
     }
-    if (static_cast<int>(view.detection.image_points.size()) != board.pointCount()) {
-      return Status::error("view '" + view.name + "': " + std::to_string(view.detection.image_points.size()) +
-                           " points detected, board " + board.toString() + " has " +
-                           std::to_string(board.pointCount()));
-    }
+    if (Status status = checkDetectionPoints(board, view.name, view.detection); !status) return status;
     result.view_names.push_back(view.name);
     result.image_points.push_back(view.detection.image_points);
+    result.point_ids.push_back(view.detection.point_ids);
   }
   const int used = static_cast<int>(result.view_names.size());
   if (used < std::max(options.min_views, 1)) {
@@ -160,8 +218,8 @@ Result<IntrinsicsCalibration> calibrateIntrinsics(const BoardSpec& board, const 
     }
     return Status::error(message);
   }
-  const std::vector<cv::Point3f> object = board.objectPoints();
-  std::vector<std::vector<cv::Point3f>> object_points(static_cast<size_t>(used), object);
+  std::vector<std::vector<cv::Point3f>> object_points;
+  for (const auto& ids : result.point_ids) object_points.push_back(board.objectPointsOf(ids));
   cv::Mat camera_matrix, distortion, std_intrinsics, std_extrinsics, per_view;
   std::vector<cv::Mat> rvecs, tvecs;
   try {
@@ -553,8 +611,20 @@ Result<StereoCalibration> calibrateStereo(const BoardSpec& board, const std::vec
       result.skipped_pairs.push_back(view.name + " (board not found in " + where + ")");
       continue;
     }
-    left_views.push_back({view.name, view.left});
-    right_views.push_back({view.name, view.right});
+    BoardDetection left_detection = view.left, right_detection = view.right;
+    keepCommonPoints(left_detection, right_detection);
+    if (!view.left.point_ids.empty() || !view.right.point_ids.empty()) {
+      const std::vector<int>& common = left_detection.point_ids;
+      if (static_cast<int>(common.size()) < kMinPartialBoardPoints ||
+          boardPointsCollinear(board.objectPointsOf(common))) {
+        result.skipped_pairs.push_back(view.name + " (only " + std::to_string(common.size()) +
+                                       " corners seen in both images" +
+                                       (common.size() >= 3 ? ", on one line or too few)" : ")"));
+        continue;
+      }
+    }
+    left_views.push_back({view.name, left_detection});
+    right_views.push_back({view.name, right_detection});
     used_names.push_back(view.name);
   }
   const int used = static_cast<int>(used_names.size());
@@ -571,10 +641,14 @@ Result<StereoCalibration> calibrateStereo(const BoardSpec& board, const std::vec
   if (!right) return Status::error("right camera: " + right.message());
   result.left_mono = *left;
   result.right_mono = *right;
-  const size_t points_per_view = static_cast<size_t>(board.pointCount());
-  result.mono_rms_px = combinedRms(left->rms_px, points_per_view * used, right->rms_px, points_per_view * used);
+  size_t point_total = 0;
+  std::vector<std::vector<cv::Point3f>> object;
+  for (const auto& ids : left->point_ids) {
+    object.push_back(board.objectPointsOf(ids));
+    point_total += object.back().size();
+  }
+  result.mono_rms_px = combinedRms(left->rms_px, point_total, right->rms_px, point_total);
 
-  const std::vector<std::vector<cv::Point3f>> object(static_cast<size_t>(used), board.objectPoints());
   cv::Mat k1 = left->camera.cameraMatrixCv(), d1 = left->camera.distortionCv();
   cv::Mat k2 = right->camera.cameraMatrixCv(), d2 = right->camera.distortionCv();
   cv::Mat rotation, translation, essential, fundamental, per_view;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <opencv2/aruco/charuco.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -71,6 +72,56 @@ cv::Mat toGrey(const cv::Mat& image) {
   return grey;
 }
 
+struct DictionaryEntry {
+  const char* name;
+  cv::aruco::PREDEFINED_DICTIONARY_NAME id;
+  int size;
+};
+
+constexpr DictionaryEntry kDictionaries[] = {
+    {"DICT_4X4_50", cv::aruco::DICT_4X4_50, 50},
+    {"DICT_4X4_100", cv::aruco::DICT_4X4_100, 100},
+    {"DICT_4X4_250", cv::aruco::DICT_4X4_250, 250},
+    {"DICT_4X4_1000", cv::aruco::DICT_4X4_1000, 1000},
+    {"DICT_5X5_50", cv::aruco::DICT_5X5_50, 50},
+    {"DICT_5X5_100", cv::aruco::DICT_5X5_100, 100},
+    {"DICT_5X5_250", cv::aruco::DICT_5X5_250, 250},
+    {"DICT_5X5_1000", cv::aruco::DICT_5X5_1000, 1000},
+    {"DICT_6X6_50", cv::aruco::DICT_6X6_50, 50},
+    {"DICT_6X6_100", cv::aruco::DICT_6X6_100, 100},
+    {"DICT_6X6_250", cv::aruco::DICT_6X6_250, 250},
+    {"DICT_6X6_1000", cv::aruco::DICT_6X6_1000, 1000},
+    {"DICT_7X7_50", cv::aruco::DICT_7X7_50, 50},
+    {"DICT_7X7_100", cv::aruco::DICT_7X7_100, 100},
+    {"DICT_7X7_250", cv::aruco::DICT_7X7_250, 250},
+    {"DICT_7X7_1000", cv::aruco::DICT_7X7_1000, 1000},
+    {"DICT_ARUCO_ORIGINAL", cv::aruco::DICT_ARUCO_ORIGINAL, 1024},
+    {"DICT_APRILTAG_16h5", cv::aruco::DICT_APRILTAG_16h5, 30},
+    {"DICT_APRILTAG_25h9", cv::aruco::DICT_APRILTAG_25h9, 35},
+    {"DICT_APRILTAG_36h10", cv::aruco::DICT_APRILTAG_36h10, 2320},
+    {"DICT_APRILTAG_36h11", cv::aruco::DICT_APRILTAG_36h11, 587},
+};
+
+std::string upper(std::string text) {
+  for (char& c : text) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  return text;
+}
+
+// "DICT_5X5_100", "5x5_100", "apriltag_36h11": case does not matter, "DICT_" is optional.
+const DictionaryEntry* findDictionary(const std::string& name) {
+  std::string wanted = upper(name);
+  if (wanted.rfind("DICT_", 0) != 0) wanted = "DICT_" + wanted;
+  for (const auto& entry : kDictionaries)
+    if (upper(entry.name) == wanted) return &entry;
+  return nullptr;
+}
+
+cv::Ptr<cv::aruco::CharucoBoard> makeCharucoBoard(const BoardSpec& spec, const DictionaryEntry& dictionary) {
+  return cv::aruco::CharucoBoard::create(spec.cols + 1, spec.rows + 1, static_cast<float>(spec.square_mm),
+                                         static_cast<float>(spec.marker_mm),
+                                         cv::aruco::getPredefinedDictionary(dictionary.id));
+}
+
 // Bilinear sample with its gradient. Contract: 0 <= x < cols - 1, 0 <= y < rows - 1.
 inline void sampleBilinear(const cv::Mat& image, double x, double y, double& value, double& gx, double& gy) {
   const int x0 = static_cast<int>(std::floor(x));
@@ -111,13 +162,124 @@ void canonicalOrder(const cv::Mat& grey, std::vector<cv::Point2f>& corners, int 
   if (reverse) std::reverse(corners.begin(), corners.end());
 }
 
+// Distance from each point to its nearest other point (ChArUco corners: about one square).
+std::vector<double> nearestDistances(const std::vector<cv::Point2f>& points) {
+  std::vector<double> distances(points.size(), std::numeric_limits<double>::infinity());
+  for (size_t i = 0; i < points.size(); ++i)
+    for (size_t j = 0; j < points.size(); ++j)
+      if (i != j) distances[i] = std::min(distances[i], static_cast<double>(cv::norm(points[i] - points[j])));
+  return distances;
+}
+
+void refineCornersBySymmetryImpl(const cv::Mat& grey, std::vector<cv::Point2f>& corners,
+                                 const std::vector<double>& neighbour_distance_px,
+                                 const BoardDetectionOptions& options);
+
+Result<BoardDetection> detectCharuco(const cv::Mat& grey, const BoardSpec& spec, const DictionaryEntry& dictionary,
+                                     const BoardDetectionOptions& options, BoardDetection detection) {
+  const cv::Ptr<cv::aruco::CharucoBoard> board = makeCharucoBoard(spec, dictionary);
+  const cv::Ptr<cv::aruco::DetectorParameters> parameters = cv::aruco::DetectorParameters::create();
+  std::vector<std::vector<cv::Point2f>> marker_corners, rejected;
+  std::vector<int> marker_ids;
+  std::vector<cv::Point2f> corners;
+  std::vector<int> ids;
+  try {
+    cv::aruco::detectMarkers(grey, board->dictionary, marker_corners, marker_ids, parameters, rejected);
+    // Markers missed at first, found again where the board layout says they must be.
+    if (!marker_ids.empty())
+      cv::aruco::refineDetectedMarkers(grey, board, marker_corners, marker_ids, rejected, cv::noArray(), cv::noArray(),
+                                       10.0f, 3.0f, true, cv::noArray(), parameters);
+    detection.markers_found = static_cast<int>(marker_ids.size());
+    if (marker_ids.empty()) return detection;
+    cv::aruco::interpolateCornersCharuco(marker_corners, marker_ids, grey, board, corners, ids);
+  } catch (const cv::Exception& e) {
+    return Status::error("board '" + spec.toString() + "': ChArUco detection failed: " + e.msg);
+  }
+  if (static_cast<int>(ids.size()) < kMinPartialBoardPoints) return detection;
+  // interpolateCornersCharuco stops cornerSubPix at 0.1 px; refine to convergence. Half-window:
+  // 90 % of the marker-free margin round a corner (an X-corner's window must not reach a marker).
+  const double margin = 0.5 * (spec.square_mm - spec.marker_mm) / spec.square_mm;
+  const std::vector<double> spacing = nearestDistances(corners);
+  for (size_t k = 0; k < corners.size(); ++k) {
+    const int half_window = std::max(2, static_cast<int>(0.9 * margin * spacing[k]));
+    std::vector<cv::Point2f> one = {corners[k]};
+    cv::cornerSubPix(grey, one, cv::Size(std::min(half_window, 10), std::min(half_window, 10)), cv::Size(-1, -1),
+                     cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-4));
+    if (cv::norm(one[0] - corners[k]) < 0.5 * half_window) corners[k] = one[0];
+  }
+  detection.method = "charuco+cornerSubPix";
+  if (options.symmetry_refinement) {
+    // The symmetry disc stays inside the marker-free margin (radius <= 0.9 sqrt(2) margin):
+    // a point-symmetric pair of white quadrants holds two different markers.
+    std::vector<cv::Point2f> refinable;
+    std::vector<double> distances;
+    std::vector<size_t> index;
+    for (size_t k = 0; k < corners.size(); ++k) {
+      const double radius = 0.9 * std::sqrt(2.0) * margin * spacing[k];
+      if (radius < 2.0) continue;
+      refinable.push_back(corners[k]);
+      distances.push_back(std::min(radius, options.window_fraction * spacing[k]) / options.window_fraction);
+      index.push_back(k);
+    }
+    if (!refinable.empty()) {
+      refineCornersBySymmetryImpl(grey, refinable, distances, options);
+      for (size_t i = 0; i < index.size(); ++i) corners[index[i]] = refinable[i];
+      detection.method = "charuco+symmetry";
+    }
+  }
+  std::vector<size_t> order(ids.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return ids[a] < ids[b]; });
+  for (size_t i : order) {
+    detection.point_ids.push_back(ids[i]);
+    detection.image_points.push_back(corners[i]);
+  }
+  if (boardPointsCollinear(spec.objectPointsOf(detection.point_ids))) {
+    detection.point_ids.clear();
+    detection.image_points.clear();
+    detection.method.clear();
+    return detection;
+  }
+  detection.found = true;
+  return detection;
+}
+
 }  // namespace
 
 std::string BoardSpec::toString() const {
   std::ostringstream out;
   out << kindName(kind) << ":" << cols << "x" << rows << ":" << square_mm;
-  if (kind == BoardKind::kCharuco) out << ":" << marker_mm;
+  if (kind == BoardKind::kCharuco) out << ":" << marker_mm << ":" << dictionary;
   return out.str();
+}
+
+std::vector<cv::Point3f> BoardSpec::objectPointsOf(const std::vector<int>& point_ids) const {
+  std::vector<cv::Point3f> all = objectPoints();
+  if (point_ids.empty()) return all;
+  std::vector<cv::Point3f> points;
+  points.reserve(point_ids.size());
+  for (int id : point_ids) {
+    SP_CHECK(id >= 0 && id < pointCount(), "board point id out of range");
+    points.push_back(all[static_cast<size_t>(id)]);
+  }
+  return points;
+}
+
+bool boardPointsCollinear(const std::vector<cv::Point3f>& points) {
+  if (points.size() < 3) return true;
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& p : points) mean += Eigen::Vector2d(p.x, p.y);
+  mean /= static_cast<double>(points.size());
+  Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
+  for (const auto& p : points) {
+    const Eigen::Vector2d d = Eigen::Vector2d(p.x, p.y) - mean;
+    scatter += d * d.transpose();
+  }
+  // Smallest over largest spread: grid points on one line give 0 up to rounding.
+  const double trace = scatter.trace();
+  const double det = scatter.determinant();
+  const double smallest = 0.5 * (trace - std::sqrt(std::max(0.0, trace * trace - 4 * det)));
+  return !(trace > 0) || smallest <= 1e-6 * trace;
 }
 
 std::vector<cv::Point3f> BoardSpec::objectPoints() const {
@@ -154,7 +316,7 @@ Result<BoardSpec> parseBoardSpec(const std::string& text) {
   const std::string prefix = "board '" + text + "': ";
   const std::string usage =
       " (expected chessboard:COLSxROWS:SQUARE_MM, circles:COLSxROWS:SPACING_MM, acircles:COLSxROWS:SPACING_MM or "
-      "charuco:COLSxROWS:SQUARE_MM:MARKER_MM)";
+      "charuco:COLSxROWS:SQUARE_MM[:MARKER_MM[:DICT]], COLSxROWS inner corners)";
   const std::vector<std::string> parts = split(text, ':');
   if (parts.empty() || parts[0].empty()) return Status::error(prefix + "empty board type" + usage);
   BoardSpec spec;
@@ -169,10 +331,11 @@ Result<BoardSpec> parseBoardSpec(const std::string& text) {
   } else {
     return Status::error(prefix + "unknown board type '" + parts[0] + "'" + usage);
   }
-  const size_t expected = spec.kind == BoardKind::kCharuco ? 4 : 3;
-  if (parts.size() != expected) {
-    return Status::error(prefix + std::to_string(expected) + " ':'-separated fields needed, got " +
-                         std::to_string(parts.size()) + usage);
+  if (spec.kind == BoardKind::kCharuco && (parts.size() < 3 || parts.size() > 5)) {
+    return Status::error(prefix + "3 to 5 ':'-separated fields needed, got " + std::to_string(parts.size()) + usage);
+  }
+  if (spec.kind != BoardKind::kCharuco && parts.size() != 3) {
+    return Status::error(prefix + "3 ':'-separated fields needed, got " + std::to_string(parts.size()) + usage);
   }
   const size_t x = parts[1].find('x');
   if (x == std::string::npos) return Status::error(prefix + "size '" + parts[1] + "' is not COLSxROWS" + usage);
@@ -192,10 +355,37 @@ Result<BoardSpec> parseBoardSpec(const std::string& text) {
   if (!parsePositiveDouble(parts[2], spec.square_mm))
     return Status::error(prefix + "size in mm '" + parts[2] + "' is not a positive number");
   if (spec.kind == BoardKind::kCharuco) {
-    if (!parsePositiveDouble(parts[3], spec.marker_mm))
-      return Status::error(prefix + "MARKER_MM '" + parts[3] + "' is not a positive number");
+    const std::string marker = parts.size() > 3 ? parts[3] : "";
+    spec.marker_mm = 0.75 * spec.square_mm;  // empty or absent: the default
+    if (!marker.empty() && !parsePositiveDouble(marker, spec.marker_mm))
+      return Status::error(prefix + "MARKER_MM '" + marker + "' is not a positive number");
     if (spec.marker_mm >= spec.square_mm)
-      return Status::error(prefix + "MARKER_MM " + parts[3] + " must be smaller than SQUARE_MM " + parts[2]);
+      return Status::error(prefix + "MARKER_MM " + marker + " must be smaller than SQUARE_MM " + parts[2]);
+    const int markers = spec.charucoMarkerCount();
+    if (parts.size() == 5) {
+      const DictionaryEntry* entry = findDictionary(parts[4]);
+      if (entry == nullptr) {
+        return Status::error(prefix + "unknown dictionary '" + parts[4] +
+                             "' (DICT_4X4_50 ... DICT_7X7_1000, DICT_ARUCO_ORIGINAL, DICT_APRILTAG_16h5, 25h9, 36h10, "
+                             "36h11)");
+      }
+      if (entry->size < markers) {
+        return Status::error(prefix + "dictionary '" + parts[4] + "' holds " + std::to_string(entry->size) +
+                             " markers, the board needs " + std::to_string(markers));
+      }
+      spec.dictionary = entry->name;
+    } else {
+      for (const char* name : {"DICT_4X4_50", "DICT_4X4_100", "DICT_4X4_250", "DICT_4X4_1000"}) {
+        if (findDictionary(name)->size >= markers) {
+          spec.dictionary = name;
+          break;
+        }
+      }
+      if (spec.dictionary.empty()) {
+        return Status::error(prefix + "the board needs " + std::to_string(markers) +
+                             " markers, more than DICT_4X4_1000 holds; name a larger DICT");
+      }
+    }
   }
   return spec;
 }
@@ -220,6 +410,13 @@ std::vector<double> gridNeighbourDistances(const std::vector<cv::Point2f>& point
 
 void refineCornersBySymmetry(const cv::Mat& grey, std::vector<cv::Point2f>& corners,
                              const std::vector<double>& neighbour_distance_px, const BoardDetectionOptions& options) {
+  refineCornersBySymmetryImpl(grey, corners, neighbour_distance_px, options);
+}
+
+namespace {
+void refineCornersBySymmetryImpl(const cv::Mat& grey, std::vector<cv::Point2f>& corners,
+                                 const std::vector<double>& neighbour_distance_px,
+                                 const BoardDetectionOptions& options) {
   SP_CHECK(grey.type() == CV_8UC1, "grey image must be CV_8UC1");
   SP_CHECK_EQ(corners.size(), neighbour_distance_px.size());
   cv::Mat image;
@@ -279,6 +476,7 @@ void refineCornersBySymmetry(const cv::Mat& grey, std::vector<cv::Point2f>& corn
     }
   }
 }
+}  // namespace
 
 Result<BoardDetection> detectBoard(const cv::Mat& image, const BoardSpec& spec, const BoardDetectionOptions& options) {
   if (image.empty()) return Status::error("empty image");
@@ -286,14 +484,17 @@ Result<BoardDetection> detectBoard(const cv::Mat& image, const BoardSpec& spec, 
     return Status::error("image must be 8- or 16-bit (got OpenCV depth " + std::to_string(image.depth()) + ")");
   if (image.channels() != 1 && image.channels() != 3 && image.channels() != 4)
     return Status::error("image must be grey or BGR (got " + std::to_string(image.channels()) + " channels)");
-  if (spec.kind == BoardKind::kCharuco) {
-    return Status::error("board '" + spec.toString() +
-                         "': ChArUco detection needs OpenCV's aruco module, which this build does not link; use a "
-                         "chessboard or circle grid");
-  }
   const cv::Mat grey = toGrey(image);
   BoardDetection detection;
   detection.image_size = grey.size();
+  if (spec.kind == BoardKind::kCharuco) {
+    const DictionaryEntry* dictionary = findDictionary(spec.dictionary);
+    if (dictionary == nullptr)
+      return Status::error("board '" + spec.toString() + "': unknown ChArUco dictionary '" + spec.dictionary + "'");
+    if (!(spec.marker_mm > 0 && spec.marker_mm < spec.square_mm))
+      return Status::error("board '" + spec.toString() + "': MARKER_MM must be in (0, SQUARE_MM)");
+    return detectCharuco(grey, spec, *dictionary, options, std::move(detection));
+  }
   const cv::Size pattern(spec.cols, spec.rows);
   std::vector<cv::Point2f> corners;
 
@@ -342,8 +543,14 @@ Result<BoardDetection> detectBoard(const cv::Mat& image, const BoardSpec& spec, 
   return detection;
 }
 
-cv::Mat renderChessboard(const BoardSpec& spec, const PinholeCamera& camera, const Isometry3& camera_from_board,
-                         const BoardRenderOptions& options) {
+namespace {
+
+// Renders the board plane z = 0: shade(x, y) gives the board's grey level at a board point or
+// a negative value off the board (background). S x S samples per pixel, pixel centres at
+// integer coordinates, exact ray-plane intersection per sample.
+template <typename Shade>
+cv::Mat renderBoardPlane(const PinholeCamera& camera, const Isometry3& camera_from_board,
+                         const BoardRenderOptions& options, const Shade& shade) {
   SP_CHECK(camera.validate().isOk(), camera.validate().message());
   SP_CHECK(options.supersample >= 1 && options.supersample <= 16);
   const UndistortionMap undistortion(camera);
@@ -351,9 +558,6 @@ cv::Mat renderChessboard(const BoardSpec& spec, const PinholeCamera& camera, con
   const Eigen::Vector3d origin = camera_from_board.translation();
   const Eigen::Vector3d normal = rotation.col(2);
   const double plane_offset = normal.dot(origin);
-  const double s = spec.square_mm;
-  const double min_x = -2 * s, min_y = -2 * s;
-  const double max_x = (spec.cols + 1) * s, max_y = (spec.rows + 1) * s;
   const int n = options.supersample;
   cv::Mat image(camera.height, camera.width, CV_32F);
   for (int v = 0; v < camera.height; ++v) {
@@ -372,14 +576,8 @@ cv::Mat renderChessboard(const BoardSpec& spec, const PinholeCamera& camera, con
             const double t = plane_offset / denominator;
             if (t > 0) {
               const Eigen::Vector3d board = rotation.transpose() * (ray * t - origin);
-              if (board.x() >= min_x && board.x() < max_x && board.y() >= min_y && board.y() < max_y) {
-                value = options.light;
-                const int sx = static_cast<int>(std::floor(board.x() / s)) + 1;
-                const int sy = static_cast<int>(std::floor(board.y() / s)) + 1;
-                if (sx >= 0 && sx <= spec.cols && sy >= 0 && sy <= spec.rows && (sx + sy) % 2 == 0) {
-                  value = options.dark;
-                }
-              }
+              const double shaded = shade(board.x(), board.y());
+              if (shaded >= 0) value = shaded;
             }
           }
           sum += value;
@@ -389,6 +587,45 @@ cv::Mat renderChessboard(const BoardSpec& spec, const PinholeCamera& camera, con
     }
   }
   return image;
+}
+
+}  // namespace
+
+cv::Mat renderChessboard(const BoardSpec& spec, const PinholeCamera& camera, const Isometry3& camera_from_board,
+                         const BoardRenderOptions& options) {
+  const double s = spec.square_mm;
+  const double min_x = -2 * s, min_y = -2 * s;
+  const double max_x = (spec.cols + 1) * s, max_y = (spec.rows + 1) * s;
+  return renderBoardPlane(camera, camera_from_board, options, [&](double x, double y) {
+    if (!(x >= min_x && x < max_x && y >= min_y && y < max_y)) return -1.0;
+    const int sx = static_cast<int>(std::floor(x / s)) + 1;
+    const int sy = static_cast<int>(std::floor(y / s)) + 1;
+    if (sx >= 0 && sx <= spec.cols && sy >= 0 && sy <= spec.rows && (sx + sy) % 2 == 0) return options.dark;
+    return options.light;
+  });
+}
+
+cv::Mat renderCharucoBoard(const BoardSpec& spec, const PinholeCamera& camera, const Isometry3& camera_from_board,
+                           const BoardRenderOptions& options) {
+  SP_CHECK(spec.kind == BoardKind::kCharuco, "renderCharucoBoard needs a ChArUco spec");
+  const DictionaryEntry* dictionary = findDictionary(spec.dictionary);
+  SP_CHECK(dictionary != nullptr, "unknown ChArUco dictionary '" + spec.dictionary + "'");
+  constexpr int kPixelsPerSquare = 100;
+  cv::Mat drawn;
+  makeCharucoBoard(spec, *dictionary)
+      ->draw(cv::Size((spec.cols + 1) * kPixelsPerSquare, (spec.rows + 1) * kPixelsPerSquare), drawn, 0, 1);
+  const double s = spec.square_mm;
+  const double scale = kPixelsPerSquare / s;
+  // OpenCV's board frame has its origin at the drawn image's top-left, one square before
+  // corner 0 in x and y; a white margin of one square surrounds the squares.
+  return renderBoardPlane(camera, camera_from_board, options, [&](double x, double y) {
+    const double bx = x + s, by = y + s;
+    if (!(bx >= -s && bx < (spec.cols + 2) * s && by >= -s && by < (spec.rows + 2) * s)) return -1.0;
+    const int px = static_cast<int>(std::floor(bx * scale));
+    const int py = static_cast<int>(std::floor(by * scale));
+    if (px < 0 || py < 0 || px >= drawn.cols || py >= drawn.rows) return options.light;
+    return drawn.at<uchar>(py, px) < 128 ? options.dark : options.light;
+  });
 }
 
 }  // namespace seampilot

@@ -279,5 +279,50 @@ TEST(CalibrateCli, PsvsFromCoveredPathViews) {
   EXPECT_NE(wrong.err.find("--distances gives 2 values for 5"), std::string::npos) << wrong.err;
 }
 
+TEST(CalibrateCli, IntrinsicsFromRenderedCharucoViews) {
+  // Eight synthesized ChArUco views (two running off the image), written as PNG files.
+  const BoardSpec board = parseBoardSpec("charuco:9x6:20").value();
+  PinholeCamera camera;
+  camera.width = 640;
+  camera.height = 480;
+  camera.fx = 530.0;
+  camera.fy = 532.0;
+  camera.cx = 318.0;
+  camera.cy = 243.0;
+  camera.distortion = {-0.2, 0.06, 0.0008, -0.0005, 0.0, 0, 0, 0};
+  const auto dir = test::tempDir();
+  const Eigen::Vector3d centre(board.gridWidthMm() / 2, board.gridHeightMm() / 2, 0);
+  for (int i = 0; i < 8; ++i) {
+    const Eigen::Matrix3d r = (Eigen::AngleAxisd(degToRad(test::uniform(-20, 20)), Eigen::Vector3d::UnitZ()) *
+                               Eigen::AngleAxisd(degToRad(test::uniform(-35, 35)), Eigen::Vector3d::UnitY()) *
+                               Eigen::AngleAxisd(degToRad(test::uniform(-35, 35)), Eigen::Vector3d::UnitX()))
+                                  .toRotationMatrix();
+    const double x = i == 0 ? -170 : i == 1 ? 170 : test::uniform(-60, 60);
+    const Eigen::Vector3d where(x, test::uniform(-40, 40), test::uniform(340, 420));
+    cv::Mat image = renderCharucoBoard(board, camera, makeIsometry(r, where - r * centre));
+    addSensorNoise(image, 1.0, 40 + i);
+    ASSERT_TRUE(cv::imwrite((dir / ("view" + std::to_string(i) + ".png")).string(), toGrey8(image)));
+  }
+  const auto out = dir / "cam";
+  const auto run = runCli({"calibrate", "intrinsics", "--images", (dir / "view*.png").string(), "--board",
+                           "charuco:9x6:20", "--out", out.string()});
+  ASSERT_EQ(run.code, 0) << run.err;
+  EXPECT_NE(run.out.find("charuco:9x6:20:15:DICT_4X4_50"), std::string::npos) << run.out;
+  auto file = readOpenCvCameraFile(out / "camera.yml");
+  ASSERT_TRUE(file) << file.message();
+  EXPECT_EQ(file->per_view_reprojection_errors_px.size(), 8u);
+  EXPECT_LE(file->avg_reprojection_error_px, 0.1);
+  EXPECT_NEAR(file->camera.fx, camera.fx, 2.0);
+  EXPECT_NEAR(file->camera.fy, camera.fy, 2.0);
+  EXPECT_NEAR(file->camera.cx, camera.cx, 2.0);
+  EXPECT_NEAR(file->camera.cy, camera.cy, 2.0);
+  const auto report = readJson(out / "report.json");
+  EXPECT_EQ(report["board"], "charuco:9x6:20:15:DICT_4X4_50");
+  auto bad = runCli({"calibrate", "intrinsics", "--images", (dir / "view*.png").string(), "--board",
+                     "charuco:9x6:20:15:DICT_9X9_1", "--out", out.string()});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("unknown dictionary 'DICT_9X9_1'"), std::string::npos) << bad.err;
+}
+
 }  // namespace
 }  // namespace seampilot

@@ -60,7 +60,7 @@ TEST(BoardSpec, ErrorsNameTheValue) {
       {"chessboard:9x6:abc", "size in mm 'abc'"},
       {"chessboard:1x6:25", "too small"},
       {"chessboard:6x6:25", "square chessboard"},
-      {"charuco:7x5:30", "4 ':'-separated fields"},
+      {"charuco:7x5", "3 to 5 ':'-separated fields"},
       {"charuco:7x5:30:40", "MARKER_MM 40 must be smaller"},
   };
   for (const auto& [text, expected] : cases) {
@@ -161,8 +161,8 @@ TEST(BoardDetection, EmptyImageIsAnErrorAndAMissingBoardIsNotFound) {
   ASSERT_TRUE(blank) << blank.message();
   EXPECT_FALSE(blank->found);
   auto charuco = detectBoard(cv::Mat(480, 640, CV_8U, cv::Scalar(128)), parseBoardSpec("charuco:7x5:30:22").value());
-  ASSERT_FALSE(charuco);
-  EXPECT_NE(charuco.message().find("aruco"), std::string::npos);
+  ASSERT_TRUE(charuco) << charuco.message();
+  EXPECT_FALSE(charuco->found);
 }
 
 TEST(BoardDetection, SymmetricCircleGridInRowMajorOrder) {

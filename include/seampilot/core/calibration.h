@@ -56,11 +56,14 @@ struct IntrinsicsCalibration {
   std::vector<std::string> skipped_views;    // board not found
   Coverage coverage;
   std::vector<std::vector<cv::Point2f>> image_points;  // per used view (for re-solving)
+  std::vector<std::vector<int>> point_ids;             // per used view, BoardDetection::point_ids
 };
 
-// Views whose board was not found are skipped (listed in skipped_views). Errors: fewer than
-// min_views views with the board, views of different image sizes (naming the view and the
-// sizes), detections whose point count does not match the board, OpenCV failing.
+// Views whose board was not found are skipped (listed in skipped_views). Partial (ChArUco)
+// detections use the board points their point_ids name. Errors: fewer than min_views views
+// with the board, views of different image sizes (naming the view and the sizes), detections
+// whose points do not match the board (count, ids out of range or not ascending, fewer than
+// kMinPartialBoardPoints or all on one line), OpenCV failing.
 Result<IntrinsicsCalibration> calibrateIntrinsics(const BoardSpec& board, const std::vector<CalibrationView>& views,
                                                   const IntrinsicsOptions& options = {});
 // The same without the views named in `drop` (an error names a name that is not there).
@@ -140,7 +143,9 @@ struct StereoCalibration {
   std::vector<std::string> explanation;
 };
 
-// Errors: fewer than min_views usable pairs, different image sizes between or within
+// Partial (ChArUco) detections: each pair uses the corner ids found in both images; a pair
+// with fewer than kMinPartialBoardPoints common corners (or all on one line) is skipped and
+// listed. Errors: fewer than min_views usable pairs, different image sizes between or within
 // cameras, OpenCV failing.
 Result<StereoCalibration> calibrateStereo(const BoardSpec& board, const std::vector<StereoView>& views,
                                           const StereoOptions& options = {});

@@ -4,7 +4,18 @@
 //   chessboard:COLSxROWS:SQUARE_MM          COLS x ROWS inner corners
 //   circles:COLSxROWS:SPACING_MM            symmetric circle grid, COLS x ROWS circles
 //   acircles:COLSxROWS:SPACING_MM           asymmetric circle grid (OpenCV's layout)
-//   charuco:COLSxROWS:SQUARE_MM:MARKER_MM   COLS x ROWS inner corners (squares: +1 each)
+//   charuco:COLSxROWS:SQUARE_MM[:MARKER_MM[:DICT]]
+//                                           COLS x ROWS inner (chessboard) corners, so the board
+//                                           has (COLS + 1) x (ROWS + 1) squares; MARKER_MM
+//                                           defaults to 0.75 SQUARE_MM, DICT (DICT_4X4_50,
+//                                           5X5_100, APRILTAG_36h11, ...) to the smallest
+//                                           DICT_4X4_* holding the board's markers (their ids
+//                                           0.. are the same in all four)
+//
+// ChArUco: cv::aruco::detectMarkers, refineDetectedMarkers with the board layout,
+// interpolateCornersCharuco (local homographies + cornerSubPix), then cornerSubPix again with
+// a window kept inside the marker-free part round each corner. A view is usable from
+// kMinPartialBoardPoints corners not all on one line: occluded or cut-off boards count.
 //
 // Chessboard corners: cv::findChessboardCorners (cv::findChessboardCornersSB when that
 // fails), cv::cornerSubPix with a window scaled to the local square size, then a
@@ -34,6 +45,7 @@ struct BoardSpec {
   int rows = 6;
   double square_mm = 25.0;  // square side, or circle spacing
   double marker_mm = 0.0;   // ChArUco marker side
+  std::string dictionary;   // ChArUco: OpenCV predefined dictionary name, "DICT_4X4_50"
 
   [[nodiscard]] std::string toString() const;  // the spec as parseBoardSpec reads it
   [[nodiscard]] int pointCount() const { return cols * rows; }
@@ -41,10 +53,19 @@ struct BoardSpec {
   // order of BoardDetection::image_points.
   [[nodiscard]] std::vector<cv::Point3f> objectPoints() const;
   [[nodiscard]] std::vector<Eigen::Vector3d> objectPointsEigen() const;
+  // The board points a detection holds, in its order (all of objectPoints(), or the ones
+  // BoardDetection::point_ids names).
+  [[nodiscard]] std::vector<cv::Point3f> objectPointsOf(const std::vector<int>& point_ids) const;
+  [[nodiscard]] int charucoMarkerCount() const { return ((cols + 1) * (rows + 1)) / 2; }
   // Width and height of the point grid, mm (the "board size" of accuracy figures).
   [[nodiscard]] double gridWidthMm() const;
   [[nodiscard]] double gridHeightMm() const;
 };
+
+// Fewest points of a partial (ChArUco) detection; they must not lie on one line.
+inline constexpr int kMinPartialBoardPoints = 6;
+// True when the points (z = 0 board points) lie on one line, or there are fewer than 3.
+bool boardPointsCollinear(const std::vector<cv::Point3f>& points);
 
 // "chessboard:9x6:25" and the others above; the error names the part that is wrong and the
 // whole value ("board 'chessboard:9x:25': ROWS missing ...").
@@ -64,16 +85,20 @@ struct BoardDetection {
   bool found = false;
   cv::Size image_size;
   std::vector<cv::Point2f> image_points;  // BoardSpec::objectPoints() order when found
-  std::string method;                     // which detector found it ("classic", "sector-based", ...)
+  // ChArUco: the objectPoints() index (row-major corner id) of each image point, ascending;
+  // empty: image_points holds every board point in objectPoints() order.
+  std::vector<int> point_ids;
+  int markers_found = 0;  // ChArUco markers decoded
+  std::string method;     // which detector found it ("classic", "sector-based", "charuco", ...)
   // Canonical orientation for chessboards: when COLS + ROWS is odd (the grid's two end squares
   // differ in colour), the square between corners 0, 1, COLS, COLS + 1 is the dark one (so is
   // the square outside corner 0); else corner 0 is left of the last. So two cameras of a rig
   // number the corners alike.
 };
 
-// An error only for an unusable image (empty, not 8- or 16-bit grey or BGR) or a spec that
-// cannot be detected in this build (ChArUco: OpenCV's aruco module is not linked); a board
-// that is not there gives found = false.
+// An error only for an unusable image (empty, not 8- or 16-bit grey or BGR) or an invalid
+// spec; a board that is not there (ChArUco: fewer than kMinPartialBoardPoints corners, or all
+// on one line) gives found = false.
 Result<BoardDetection> detectBoard(const cv::Mat& image, const BoardSpec& spec,
                                    const BoardDetectionOptions& options = {});
 
@@ -97,5 +122,11 @@ struct BoardRenderOptions {
 };
 cv::Mat renderChessboard(const BoardSpec& spec, const PinholeCamera& camera, const Isometry3& camera_from_board,
                          const BoardRenderOptions& options = {});
+
+// Synthetic view of a ChArUco board: cv::aruco::CharucoBoard::draw (100 px per square) mapped
+// onto the board plane, seen like renderChessboard (margin, supersampling, distortion, levels).
+// Corner k of objectPoints() is OpenCV's ChArUco corner id k.
+cv::Mat renderCharucoBoard(const BoardSpec& spec, const PinholeCamera& camera, const Isometry3& camera_from_board,
+                           const BoardRenderOptions& options = {});
 
 }  // namespace seampilot
