@@ -106,8 +106,6 @@ struct RowWorkspace {
   std::vector<std::int8_t> choices;             // W x lanes_total
   std::vector<std::int16_t> g_prev, g_cur;      // gap costs (kPad leading padding cells)
   std::vector<std::int16_t> right_penalty_rev;  // 0 or kForbidden, index W-1-r
-  std::vector<std::int16_t> suffix;             // suffix minima, lanes_total + 1
-  std::vector<std::int16_t> block_min;          // per vector of suffix
   std::vector<std::uint8_t> left_gradient;      // per left x
   std::vector<std::int16_t> row_disparity;      // per left x, -1 unknown
   std::vector<std::int16_t> invalid;            // (lanes_total + 1) x lanes_total: kInf where d > x or d >= D
@@ -129,8 +127,6 @@ struct RowWorkspace {
     g_prev.assign(lanes_total + kPad, kInf);
     g_cur.assign(lanes_total + kPad, kInf);
     right_penalty_rev.assign(w + lanes_total + kPad, kForbidden);
-    suffix.resize(lanes_total + 1);
-    block_min.resize(lanes_total / 8);
     left_gradient.resize(w);
     row_disparity.resize(w);
     if (r > 0) incoming.resize(cells);
@@ -301,8 +297,11 @@ inline VS suffixMin(VS v, const VS& infinity) {
   v = cv::v_min(v, cv::v_rotate_right<2>(v, infinity));
   return cv::v_min(v, cv::v_rotate_right<4>(v, infinity));
 }
-inline std::int16_t firstLane(const VS& v) {
-  return cv::v_extract_n<0>(v);
+inline VS shiftDownOne(const VS& v, const VS& fill) {
+  return cv::v_rotate_right<1>(v, fill);
+}
+inline VS broadcastFirstLane(const VS& v) {
+  return cv::v_setall_s16(cv::v_extract_n<0>(v));
 }
 inline VU loadU(const std::uint8_t* p) {
   return cv::v_load(p);
@@ -393,8 +392,11 @@ inline VS suffixMin(VS v, VS infinity) {
   v = _mm256_min_epi16(v, shiftDown<4>(v, infinity));
   return _mm256_min_epi16(v, _mm256_permute2x128_si256(v, infinity, 0x21));
 }
-inline std::int16_t firstLane(VS v) {
-  return std::int16_t(_mm_cvtsi128_si32(_mm256_castsi256_si128(v)));
+inline VS shiftDownOne(VS v, VS fill) {
+  return shiftDown<1>(v, fill);
+}
+inline VS broadcastFirstLane(VS v) {
+  return _mm256_broadcastw_epi16(_mm256_castsi256_si128(v));
 }
 inline VU loadU(const std::uint8_t* p) {
   return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));

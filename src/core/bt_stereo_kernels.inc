@@ -3,7 +3,8 @@
 // on 256-bit AVX2 (selected at run time). Included inside a namespace that provides:
 //   VS (kN int16 lanes), VU (2 kN uint8 lanes), loadS/storeS/setS, addSat/subSat (saturating),
 //   minS, lessS/greaterS (all-ones masks), andS/orS, selectS(mask, a, b), storeCodes (kN
-//   int8), reduceMin, suffixMin (lane i = min of lanes >= i), firstLane, loadU/setU, subSatU,
+//   int8), reduceMin, suffixMin (lane i = min of lanes >= i), shiftDownOne (lane i = lane i + 1,
+//   the top one filled), broadcastFirstLane, loadU/setU, subSatU,
 //   maxU/minU, expandU (low and high kN lanes to int16).
 // Everything is integer arithmetic in the same order on both widths, so the two compilations
 // give bit-identical disparities (tested).
@@ -72,11 +73,11 @@ void matchRowKernel(int disparities, int occlusion_penalty, int match_reward, in
   const VS infinity = setS(kInf);
   const std::int16_t* invalid = ws.invalid.data();
   alignas(32) std::int16_t mask[kN] = {};
-  mask[0] = kInf;
-  const VS first_lane_mask = loadS(mask);
+  mask[0] = -1;
+  const VS first_lane = loadS(mask);
   mask[0] = 0;
-  mask[kN - 1] = kInf;
-  const VS last_lane_mask = loadS(mask);
+  mask[kN - 1] = -1;
+  const VS last_lane = loadS(mask);
 
   // Column 0: only (0, 0) matches; the gap state (0, 0) is the left border (free).
   std::fill(ws.g_prev.begin(), ws.g_prev.end(), kInf);
@@ -88,9 +89,6 @@ void matchRowKernel(int disparities, int occlusion_penalty, int match_reward, in
   g_prev[0] = 0;
   std::fill(choices, choices + lt, std::int8_t(0));
   std::int16_t previous_min = m_store[0];
-  std::int16_t* suffix = ws.suffix.data();
-  std::int16_t* block_min = ws.block_min.data();
-  const int blocks = lt / kN;
 
   for (int x = 1; x < w; ++x) {
     const std::int16_t* m_previous = m_store + std::size_t(x - 1) * lt;
@@ -98,42 +96,28 @@ void matchRowKernel(int disparities, int occlusion_penalty, int match_reward, in
     const std::int16_t* cost_x = cost + std::size_t(x) * lt;
     std::int8_t* choice_x = choices + std::size_t(x) * lt;
     // Right occlusion into (x, d) from (x - 1, d') for any d' > d: suffix minima of the previous
-    // column plus the gradient rule at right pixel x - d'. In-vector suffix minima first
-    // (independent), then a short scalar chain over the vector minima (lane 0 of each), then
-    // the carries applied: no long vector dependency chain.
+    // column plus the gradient rule at right pixel x - d'. The vectors run from the top
+    // disparities down: each one's in-vector suffix minima, moved down one lane, against the
+    // carried minimum of the vectors above (kept in a register: no store and unaligned reload).
     const std::int16_t* penalty = ws.right_penalty_rev.data() + (w - 1 - x);
-    suffix[lt] = kInf;
-    for (int b = 0; b < blocks; ++b) {
-      const int d = b * kN;
-      const VS v = suffixMin(addSat(loadS(m_previous + d), loadS(penalty + d)), infinity);
-      storeS(suffix + d, v);
-      block_min[b] = firstLane(v);
-    }
-    std::int16_t carry = kInf;
-    for (int b = blocks - 1; b >= 0; --b) {
-      const std::int16_t own = block_min[b];
-      block_min[b] = carry;  // minimum over the vectors above b
-      carry = std::min(carry, own);
-    }
-    for (int b = 0; b + 1 < blocks; ++b) {
-      const int d = b * kN;
-      storeS(suffix + d, minS(loadS(suffix + d), setS(block_min[b])));
-    }
     const VS gap_end_penalty = setS(ws.left_gradient[x - 1] ? 0 : kForbidden);
     // Costs stay near zero (int16 saturation only ever touches hopeless cells): the previous
     // column's minimum is subtracted on the way.
     const VS shift = setS(previous_min);
     const std::int16_t* invalid_x = invalid + std::size_t(std::min(x, lt)) * lt;
     VS minimum = infinity;
-    for (int d = 0; d < lt; d += kN) {
+    VS above = infinity;  // suffix minimum of the vectors above this one
+    for (int d = lt - kN; d >= 0; d -= kN) {
       const VS from_match = loadS(m_previous + d);
+      const VS own = suffixMin(addSat(from_match, loadS(penalty + d)), infinity);
+      const VS from_right = addSat(minS(shiftDownOne(own, infinity), above), occlusion);
+      above = minS(above, broadcastFirstLane(own));
       const VS gap_previous = loadS(g_prev + d - 1);  // G[x - 1][d - 1]
       const VS from_gap = addSat(gap_previous, gap_end_penalty);
-      const VS from_right = addSat(loadS(suffix + d + 1), occlusion);
       VS from_lower = loadS(m_previous + d - 1);
       VS from_higher = loadS(m_previous + d + 1);
-      if (d == 0) from_lower = addSat(from_lower, first_lane_mask);         // no disparity -1
-      if (d == lt - kN) from_higher = addSat(from_higher, last_lane_mask);  // nor lanes_total
+      if (d == 0) from_lower = selectS(first_lane, infinity, from_lower);         // no disparity -1
+      if (d == lt - kN) from_higher = selectS(last_lane, infinity, from_higher);  // nor lanes_total
       const VS slant_from_higher = lessS(from_higher, from_lower);
       const VS from_slant = addSat(minS(from_lower, from_higher), slant);
       const VS use_gap = lessS(from_gap, from_match);
