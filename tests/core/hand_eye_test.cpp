@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <limits>
 #include <random>
 
 #include "seampilot/core/rig_io.h"
@@ -141,40 +142,104 @@ struct SeedOutcome {
   double volume_mm = 0.0;                           // refined, workingVolumeErrorMm
   double best_volume_mm = 0.0;                      // best of the five OpenCV methods
   std::string best_volume_method;
-  bool reprojection_at_least_as_good = false;  // what the report states
+  double best_rotation_deg = 0.0, best_translation_mm = 0.0;  // best of the five, each metric
+  bool reprojection_at_least_as_good = false;                 // what the report states
+  // Maximum-likelihood check (the synthesis: exact robot poses and camera, i.i.d. Gaussian
+  // pixel noise, so the MLE minimises the plain sum of squared pixel residuals over F_T_C and
+  // W_T_B): the cost at the refined solution, at the truth, and the lowest cost found by
+  // stepping each of the 12 parameters either way from the refined solution.
+  double cost_refined = 0.0, cost_truth = 0.0, cost_perturbed_min = 0.0;
 };
+
+// Sum of squared pixel residuals of every corner in every sample.
+double reprojectionCost(const Scenario& s, const Isometry3& flange_from_camera, const Isometry3& world_from_board) {
+  const auto object = s.board.objectPointsEigen();
+  double cost = 0.0;
+  for (const auto& sample : s.samples) {
+    const Isometry3 camera_from_board = (sample.world_from_flange * flange_from_camera).inverse() * world_from_board;
+    for (size_t j = 0; j < object.size(); ++j) {
+      const Eigen::Vector2d pixel = s.camera.project(camera_from_board * object[j]);
+      cost += (pixel - Eigen::Vector2d(sample.image_points[j].x, sample.image_points[j].y)).squaredNorm();
+    }
+  }
+  return cost;
+}
+
+// Lowest cost after stepping one of the 12 parameters (rotation 1e-5 rad, translation 1e-3 mm,
+// each way) from (x, b).
+double lowestNeighbourCost(const Scenario& s, const Isometry3& x, const Isometry3& b) {
+  double lowest = std::numeric_limits<double>::infinity();
+  for (int c = 0; c < 12; ++c) {
+    for (double sign : {-1.0, 1.0}) {
+      Isometry3 xs = x, bs = b;
+      Isometry3& target = c < 6 ? xs : bs;
+      const int k = c % 6;
+      if (k < 3) {
+        target.linear() =
+            Eigen::AngleAxisd(sign * 1e-5, Eigen::Vector3d::Unit(k)).toRotationMatrix() * target.rotation();
+      } else {
+        target.translation()(k - 3) += sign * 1e-3;
+      }
+      lowest = std::min(lowest, reprojectionCost(s, xs, bs));
+    }
+  }
+  return lowest;
+}
+
+std::vector<SeedOutcome> runSweep(int first_seed, int last_seed) {
+  std::vector<SeedOutcome> all;
+  for (int seed = first_seed; seed <= last_seed; ++seed) {
+    std::mt19937_64 rng(static_cast<std::uint64_t>(seed));
+    Scenario s = makeScenario(rng, 15, 0.1);
+    SeedOutcome outcome;
+    outcome.seed = seed;
+    auto result = calibrateHandEye(s.camera, s.board, s.samples);
+    if (result) {
+      const HandEyeEstimate& refined = result->refined;
+      outcome.solved = true;
+      outcome.rotation_deg = rotationErrorDeg(refined.flange_from_camera, s.flange_from_camera);
+      outcome.translation_mm = translationErrorMm(refined.flange_from_camera, s.flange_from_camera);
+      outcome.volume_mm = workingVolumeErrorMm(refined.flange_from_camera, s.flange_from_camera, s.camera);
+      outcome.best_volume_mm = outcome.best_rotation_deg = outcome.best_translation_mm = 1e9;
+      for (const auto& m : result->methods) {
+        if (!m.ok) continue;
+        const double volume = workingVolumeErrorMm(m.flange_from_camera, s.flange_from_camera, s.camera);
+        if (volume < outcome.best_volume_mm) {
+          outcome.best_volume_mm = volume;
+          outcome.best_volume_method = m.method;
+        }
+        outcome.best_rotation_deg =
+            std::min(outcome.best_rotation_deg, rotationErrorDeg(m.flange_from_camera, s.flange_from_camera));
+        outcome.best_translation_mm =
+            std::min(outcome.best_translation_mm, translationErrorMm(m.flange_from_camera, s.flange_from_camera));
+      }
+      outcome.reprojection_at_least_as_good = result->refined_at_least_as_good;
+      outcome.cost_refined = reprojectionCost(s, refined.flange_from_camera, refined.world_from_board);
+      outcome.cost_truth = reprojectionCost(s, s.flange_from_camera, s.world_from_board);
+      outcome.cost_perturbed_min = lowestNeighbourCost(s, refined.flange_from_camera, refined.world_from_board);
+    }
+    all.push_back(outcome);
+  }
+  return all;
+}
 
 // The 20-run sweep (15 poses, 0.1 px), once per test binary.
 const std::vector<SeedOutcome>& sweep() {
-  static const std::vector<SeedOutcome> outcomes = [] {
-    std::vector<SeedOutcome> all;
-    for (int seed = 1; seed <= 20; ++seed) {
-      std::mt19937_64 rng(static_cast<std::uint64_t>(seed));
-      Scenario s = makeScenario(rng, 15, 0.1);
-      SeedOutcome outcome;
-      outcome.seed = seed;
-      auto result = calibrateHandEye(s.camera, s.board, s.samples);
-      if (result) {
-        outcome.solved = true;
-        outcome.rotation_deg = rotationErrorDeg(result->refined.flange_from_camera, s.flange_from_camera);
-        outcome.translation_mm = translationErrorMm(result->refined.flange_from_camera, s.flange_from_camera);
-        outcome.volume_mm = workingVolumeErrorMm(result->refined.flange_from_camera, s.flange_from_camera, s.camera);
-        outcome.best_volume_mm = 1e9;
-        for (const auto& m : result->methods) {
-          if (!m.ok) continue;
-          const double volume = workingVolumeErrorMm(m.flange_from_camera, s.flange_from_camera, s.camera);
-          if (volume < outcome.best_volume_mm) {
-            outcome.best_volume_mm = volume;
-            outcome.best_volume_method = m.method;
-          }
-        }
-        outcome.reprojection_at_least_as_good = result->refined_at_least_as_good;
-      }
-      all.push_back(outcome);
-    }
-    return all;
-  }();
+  static const std::vector<SeedOutcome> outcomes = runSweep(1, 20);
   return outcomes;
+}
+
+TEST(HandEye, RefinementIsTheMaximumLikelihoodEstimateOnEverySeed) {
+  // The refinement ends at a minimum of the likelihood's cost (no single-parameter step lowers
+  // it), below the cost of the ground truth itself. Expected cost at the truth: 2 x 54 x 15 x
+  // 0.1^2 = 16.2 px^2; the MLE sits sigma^2 chi^2(12) below it: mean 0.12 px^2, 98 % of draws
+  // under 0.24 px^2 (measured on seeds 1-20: 0.043 to 0.188).
+  for (const auto& o : sweep()) {
+    ASSERT_TRUE(o.solved) << "seed " << o.seed;
+    EXPECT_LT(o.cost_refined, o.cost_truth) << "seed " << o.seed;
+    EXPECT_GE(o.cost_perturbed_min, o.cost_refined - 1e-9) << "seed " << o.seed;
+    EXPECT_NEAR(o.cost_truth - o.cost_refined, 0.12, 0.12) << "seed " << o.seed;
+  }
 }
 
 TEST(HandEye, TwentySeedSweepMeetsTheTargetsAndTheReportsClaim) {
@@ -192,17 +257,50 @@ TEST(HandEye, TwentySeedSweepMeetsTheTargetsAndTheReportsClaim) {
         "[ hand-eye ] seed %2d: refined %.4f deg %.4f mm, working-volume error %.4f mm vs best OpenCV %.4f mm (%s)\n",
         o.seed, o.rotation_deg, o.translation_mm, o.volume_mm, o.best_volume_mm, o.best_volume_method.c_str());
   }
-  // Against ground truth the refinement (the maximum-likelihood estimate) wins on 19 of the 20
-  // seeds and halves the mean error; seed 5 loses by 0.0015 mm (DISABLED test below).
+  // Against ground truth the refinement (the maximum-likelihood estimate, test above) wins on 19
+  // of the 20 seeds and has a third of the mean error; seed 5 loses by 0.0015 mm (DISABLED test
+  // below; the 200-seed sweep puts the chance of such a loss at 7 in 200 seeds).
   EXPECT_GE(wins, 19);
   EXPECT_LT(sum_refined, 0.5 * sum_best);
 }
 
 // The strict form against ground truth: at least as good as the best of the five on
 // every seed. Fails on seed 5 (0.0427 mm against Park's 0.0412 mm): a single draw where one
-// closed-form method lands closer to the truth than the maximum-likelihood estimate.
+// closed-form method lands closer to the truth than the maximum-likelihood estimate (which the
+// refinement is: RefinementIsTheMaximumLikelihoodEstimateOnEverySeed). The best of five is
+// picked per seed with the truth in hand, so no estimator can promise to beat it every time.
 TEST(HandEye, DISABLED_RefinedBeatsTheBestOpenCvMethodOnEverySeedAgainstGroundTruth) {
   for (const auto& o : sweep()) EXPECT_LE(o.volume_mm, o.best_volume_mm) << "seed " << o.seed;
+}
+
+// Seeds 1-200 (about 15 s): how often the MLE loses to the per-seed best of the five, per
+// metric; run with --gtest_also_run_disabled_tests. Measured: working volume 7 of 200, rotation
+// 38, translation 6; against one fixed method: Park 7, Tsai 6, Horaud 5, Andreff and Daniilidis 0.
+TEST(HandEye, DISABLED_TwoHundredSeedSweep) {
+  const std::vector<SeedOutcome> outcomes = runSweep(1, 200);
+  int volume_losses = 0, rotation_losses = 0, translation_losses = 0, target_misses = 0;
+  double sum_refined = 0.0, sum_best = 0.0;
+  for (const auto& o : outcomes) {
+    ASSERT_TRUE(o.solved) << "seed " << o.seed;
+    EXPECT_LT(o.cost_refined, o.cost_truth) << "seed " << o.seed;
+    EXPECT_GE(o.cost_perturbed_min, o.cost_refined - 1e-9) << "seed " << o.seed;
+    volume_losses += o.volume_mm > o.best_volume_mm ? 1 : 0;
+    rotation_losses += o.rotation_deg > o.best_rotation_deg ? 1 : 0;
+    translation_losses += o.translation_mm > o.best_translation_mm ? 1 : 0;
+    target_misses += o.rotation_deg > 0.05 || o.translation_mm > 0.5 ? 1 : 0;
+    sum_refined += o.volume_mm;
+    sum_best += o.best_volume_mm;
+    if (o.volume_mm > o.best_volume_mm) {
+      std::printf("[ hand-eye ] seed %3d: refined %.4f mm vs best OpenCV %.4f mm (%s)\n", o.seed, o.volume_mm,
+                  o.best_volume_mm, o.best_volume_method.c_str());
+    }
+  }
+  std::printf(
+      "[ hand-eye ] 200 seeds: the refinement loses to the per-seed best of five on %d (working volume), %d "
+      "(rotation), %d (translation); misses 0.05 deg / 0.5 mm on %d; mean working-volume error %.4f vs %.4f mm\n",
+      volume_losses, rotation_losses, translation_losses, target_misses, sum_refined / 200, sum_best / 200);
+  EXPECT_LE(volume_losses, 20);  // a loss is a rare draw (<= 10 %), not a systematic bias
+  EXPECT_LT(sum_refined, 0.5 * sum_best);
 }
 
 TEST(HandEye, SamplesAreSavedAndReSolvedIdentically) {
