@@ -403,6 +403,61 @@ std::optional<double> refineAtRow(const cv::Mat& grey, double row, double start,
   return (1 - fraction) * *a + fraction * *b;
 }
 
+struct ReferenceSample {
+  cv::Point2d position;
+  cv::Point2d normal;
+  double contrast = 0;  // across the seam at `position` (see crossContrast)
+  bool steep = false;
+  bool refined = false;
+  bool on_seam = true;  // the seam's own profile is there (not a texture edge it touches)
+};
+
+double bilinear(const cv::Mat& grey, double x, double y) {
+  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
+  if (x0 < 0 || y0 < 0 || x0 + 1 >= grey.cols || y0 + 1 >= grey.rows) return std::numeric_limits<double>::quiet_NaN();
+  const double fx = x - x0, fy = y - y0;
+  auto at = [&](int yy, int xx) {
+    return grey.depth() == CV_8U ? static_cast<double>(grey.at<uchar>(yy, xx))
+                                 : static_cast<double>(grey.at<float>(yy, xx));
+  };
+  return (1 - fy) * ((1 - fx) * at(y0, x0) + fx * at(y0, x0 + 1)) +
+         fy * ((1 - fx) * at(y0 + 1, x0) + fx * at(y0 + 1, x0 + 1));
+}
+
+// Grey-level step across a step edge at `position` along `normal` (signed: the far side
+// minus the near side, 2-3 px out, past the anti-aliasing and smoothing). NaN off the image
+// and for line profiles.
+double crossContrast(const cv::Mat& grey, const cv::Point2d& position, const cv::Point2d& normal, SeamProfile profile) {
+  if (profile != SeamProfile::kStep) return std::numeric_limits<double>::quiet_NaN();
+  double sum = 0;
+  for (double d : {2.0, 3.0}) {
+    sum += bilinear(grey, position.x + d * normal.x, position.y + d * normal.y) -
+           bilinear(grey, position.x - d * normal.x, position.y - d * normal.y);
+  }
+  return sum / 2;
+}
+
+// A step seam keeps one polarity and about one contrast along its length (the plate's
+// texture varies it by a fraction); the texture edges an edge detector joins to it (hooks
+// at its ends, spurs) do not. Samples below half the seam's median contrast, or of the
+// other polarity, are off the seam.
+void markOffSeamSamples(std::vector<std::vector<ReferenceSample>>& samples) {
+  std::vector<double> contrasts;
+  for (const auto& polyline : samples)
+    for (const auto& sample : polyline)
+      if (std::isfinite(sample.contrast)) contrasts.push_back(sample.contrast);
+  if (contrasts.size() < 8) return;
+  auto middle = contrasts.begin() + static_cast<long>(contrasts.size() / 2);
+  std::nth_element(contrasts.begin(), middle, contrasts.end());
+  const double polarity = *middle >= 0 ? 1.0 : -1.0;
+  for (double& c : contrasts) c *= polarity;
+  std::nth_element(contrasts.begin(), middle, contrasts.end());
+  const double strength = *middle;
+  for (auto& polyline : samples)
+    for (auto& sample : polyline)
+      if (std::isfinite(sample.contrast) && polarity * sample.contrast < 0.5 * strength) sample.on_seam = false;
+}
+
 }  // namespace
 
 Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::vector<cv::Point>& seam_pixels,
@@ -603,11 +658,6 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
 
   // Reference positions, refined once: across the seam along the scanline where the seam
   // is steep, vertically where it runs along the scanline.
-  struct ReferenceSample {
-    cv::Point2d position;
-    bool steep = false;
-    bool refined = false;
-  };
   std::vector<std::vector<ReferenceSample>> reference(ordered.size());
   for (size_t k = 0; k < ordered.size(); ++k) {
     const auto& polyline = ordered[k];
@@ -616,7 +666,9 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
       const cv::Point p = polyline.pixels[i];
       ReferenceSample& sample = reference[k][i];
       sample.position = cv::Point2d(p);
-      sample.steep = std::abs(tangentAt(polyline.pixels, i, polyline.closed).y) >= min_sine;
+      const cv::Point2d tangent = tangentAt(polyline.pixels, i, polyline.closed);
+      sample.normal = {-tangent.y, tangent.x};
+      sample.steep = std::abs(tangent.y) >= min_sine;
       if (sample.steep) {
         if (auto u = refineTwice(images.reference_grey, true, p.y, p.x, profile, options.subpixel)) {
           sample.position.x = *u;
@@ -625,8 +677,10 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
       } else if (auto v = refineTwice(images.reference_grey, false, p.x, p.y, profile, options.subpixel)) {
         sample.position.y = *v;
       }
+      sample.contrast = crossContrast(images.reference_grey, sample.position, sample.normal, profile);
     }
   }
+  markOffSeamSamples(reference);
 
   // 4. Sub-pixel measurement in the other view for one candidate; the candidate whose
   // copy gives the most consistent row matches wins (a wrong seed offset re-attributes
@@ -675,7 +729,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         point.reference = sample.position;
         point.measured_offset = std::numeric_limits<double>::quiet_NaN();
         point.interpolated = true;
-        if (!sample.steep || !sample.refined) continue;
+        if (!sample.steep || !sample.refined || !sample.on_seam) continue;
         const int row = ordered[k].pixels[i].y;
         const int index = row - other_edges.first_row;
         if (index < 0 || index >= static_cast<int>(row_count)) continue;
@@ -760,6 +814,10 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         return d;
       };
       for (size_t i = 0; i < n; ++i) {
+        if (!reference[k][i].on_seam) {  // never output: counted with the dropped points
+          ++result.dropped_points;
+          continue;
+        }
         // Nearest measured points: up to fit_half_window on each side along the seam.
         positions.clear();
         offsets.clear();
@@ -824,7 +882,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
   // Too few direct matches: what the fit would output is extrapolation, not measurement.
   size_t steep_samples = 0;
   for (const auto& samples : reference)
-    for (const auto& sample : samples) steep_samples += sample.steep && sample.refined ? 1 : 0;
+    for (const auto& sample : samples) steep_samples += sample.steep && sample.refined && sample.on_seam ? 1 : 0;
   const size_t required = std::max<size_t>(
       kMinMeasuredPoints, static_cast<size_t>(std::ceil(kMinMeasuredShare * static_cast<double>(steep_samples))));
   if (measured_total < required) {

@@ -178,6 +178,8 @@ std::vector<test::ErrorStats> errorsOf(const std::vector<Measured>& results) {
 TEST(Correspondence, PsvsMeetsTargets) {
   expectTargets(errorsOf(runPsvs({SeamShape::kPolyline, SeamStyle::kDarkLine}, false)), "psvs line polyline");
   expectTargets(errorsOf(runPsvs({SeamShape::kPolyline, SeamStyle::kStepEdge}, false)), "psvs step polyline");
+  expectTargets(errorsOf(runPsvs({SeamShape::kArc, SeamStyle::kDarkLine}, false)), "psvs line arc");
+  expectTargets(errorsOf(runPsvs({SeamShape::kArc, SeamStyle::kStepEdge}, false)), "psvs step arc");
 }
 
 TEST(Correspondence, StereoMeetsTargets) {
@@ -196,10 +198,8 @@ TEST(Correspondence, DISABLED_StereoKnownGaps) {
 }
 
 TEST(Correspondence, DISABLED_PsvsKnownGaps) {
-  for (SeamShape shape : {SeamShape::kArc, SeamShape::kSquare}) {
-    expectTargets(errorsOf(runPsvs({shape, SeamStyle::kDarkLine}, false)), "psvs line " + toString(shape));
-  }
-  for (SeamShape shape : {SeamShape::kStraight, SeamShape::kArc, SeamShape::kSquare}) {
+  expectTargets(errorsOf(runPsvs({SeamShape::kSquare, SeamStyle::kDarkLine}, false)), "psvs line square");
+  for (SeamShape shape : {SeamShape::kStraight, SeamShape::kSquare}) {
     expectTargets(errorsOf(runPsvs({shape, SeamStyle::kStepEdge}, false)), "psvs step " + toString(shape));
   }
   expectTargets(errorsOf(runPsvs({SeamShape::kTJunction, SeamStyle::kDarkLine}, false)), "psvs tjunction");
