@@ -68,7 +68,6 @@ Result<PsvsCalibration> calibratePsvs(const BoardSpec& board, const std::vector<
   // Board poses again with the shared a_u, a_v, v_0: a focal length that differs between the
   // two Zhang solutions scales the two depths differently and would go straight into l.
   const size_t n = names.size();
-  const std::vector<cv::Point3f> object = board.objectPoints();
   std::vector<Eigen::Vector3d> left_t(n), right_t(n);
   for (int view = 0; view < 2; ++view) {
     const IntrinsicsCalibration& c = view == 0 ? *left : *right;
@@ -82,7 +81,9 @@ Result<PsvsCalibration> calibratePsvs(const BoardSpec& board, const std::vector<
       cv::Rodrigues(rotation, rvec);
       const Eigen::Vector3d t0 = c.camera_from_board[i].translation();
       tvec = (cv::Mat_<double>(3, 1) << t0.x(), t0.y(), t0.z());
-      cv::solvePnP(object, c.image_points[i], k, c.camera.distortionCv(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
+      // The view's own board points (a partial ChArUco view holds a subset).
+      cv::solvePnP(board.objectPointsOf(c.point_ids[i]), c.image_points[i], k, c.camera.distortionCv(), rvec, tvec,
+                   true, cv::SOLVEPNP_ITERATIVE);
       (view == 0 ? left_t : right_t)[i] = Eigen::Vector3d(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
     }
   }
