@@ -14,8 +14,8 @@
 #error "bt_stereo.cpp needs OpenCV's 128-bit universal intrinsics (SSE2 / NEON)"
 #endif
 
-// The AVX2 kernels are compiled with a target attribute (no -mavx2 for the whole build) and
-// chosen at run time by __builtin_cpu_supports.
+// The AVX2 kernels are compiled with a target attribute (no -mavx2 for the whole build; GCC's
+// target pragma or clang's attribute pragma) and chosen at run time by __builtin_cpu_supports.
 #if (defined(__x86_64__) || defined(__i386__)) && defined(__GNUC__)
 #define SEAMPILOT_BT_AVX2 1
 #include <immintrin.h>
@@ -329,8 +329,12 @@ inline void expandU(const VU& v, VS& low, VS& high) {
 
 #if SEAMPILOT_BT_AVX2
 // ---- 256-bit AVX2, compiled for that target only and chosen at run time
+#if defined(__clang__)
+#pragma clang attribute push(__attribute__((target("avx2"))), apply_to = function)
+#else
 #pragma GCC push_options
 #pragma GCC target("avx2")
+#endif
 namespace simd_avx2 {
 using VS = __m256i;
 using VU = __m256i;
@@ -419,7 +423,11 @@ inline void expandU(VU v, VS& low, VS& high) {
 }
 #include "bt_stereo_kernels.inc"
 }  // namespace simd_avx2
+#if defined(__clang__)
+#pragma clang attribute pop
+#else
 #pragma GCC pop_options
+#endif
 #endif
 
 bool cpuHasAvx2() {
@@ -495,6 +503,7 @@ void traceRow(int disparities, bool fill_occlusions, RowWorkspace& ws) {
       case kFromSlant:
         d += (choice & kSlantFromHigher) ? 1 : -1;
         break;
+      case kFromMatch:  // same disparity as the previous column
       default:
         break;
     }
