@@ -19,6 +19,7 @@ struct DisparityArguments {
   std::string left, right, rig, method = "bt", out, colour;
   BtStereoParameters bt;
   int sgbm_block = 5;
+  bool no_fill = false;
 };
 
 Status writePng(const std::string& path, const cv::Mat& image) {
@@ -32,8 +33,9 @@ Status writePng(const std::string& path, const cv::Mat& image) {
   });
 }
 
-Status runDisparity(const DisparityArguments& a, std::ostream& out) {
+Status runDisparity(DisparityArguments a, std::ostream& out) {
   const DisparityMethod method = disparityMethodFromString(a.method).value();  // CLI11 checked the name
+  a.bt.fill_occlusions = !a.no_fill;
   if (Status status = a.bt.validate(); !status) throw UsageError(status.message());
   SgbmParameters sgbm;
   sgbm.block_size = a.sgbm_block;
@@ -125,6 +127,13 @@ void addDisparityCommand(CLI::App& app, Action& action) {
   command->add_option("--slant-penalty", a.bt.slant_penalty, "BT extension: cost of a +-1 disparity step")
       ->capture_default_str();
   command->add_option("--median", a.bt.median_size, "BT: median filter 0, 3 or 5")->capture_default_str();
+  command->add_flag("--left-right-check", a.bt.left_right_check,
+                    "BT: a second pass with the right image as reference; unconfirmed matches are unknown "
+                    "(or filled as occlusions). Twice the time");
+  command->add_flag("--no-fill", a.no_fill, "BT: leave occluded pixels unknown (0) instead of filling them");
+  command->add_option("--threads", a.bt.threads, "BT: row bands run in parallel (0 = all cores, 1 = one thread)")
+      ->check(CLI::Range(0, 256))
+      ->capture_default_str();
   command->add_option("--sgbm-block", a.sgbm_block, "SGBM block size (odd)")->capture_default_str();
   command->add_option("--out", a.out, "16-bit PNG to write")->required();
   command->add_option("--colour", a.colour, "also a colour-mapped PNG for display");

@@ -98,6 +98,35 @@ TEST(PilotCli, DisparityWithARigRectifiesAndGivesTheDistance) {
   EXPECT_THAT(run.out, HasSubstr("10 px at the centre, distance 4000 mm"));
 }
 
+// The execution options do not change the result; the unfilled output leaves the strip that
+// only the left camera sees (x < 12 for a 12 px shift) unknown.
+TEST(PilotCli, DisparityThreadsLeftRightCheckAndUnfilledOutput) {
+  const fs::path dir = test::tempDir();
+  const ShiftedPair pair = writeShiftedPair(dir, 12);
+  const auto run = [&](const std::string& name, std::vector<std::string> extra) {
+    std::vector<std::string> arguments = {
+        "disparity", "--left", pair.left.string(),   "--right", pair.right.string(), "--max-disparity",
+        "31",        "--out",  (dir / name).string()};
+    arguments.insert(arguments.end(), extra.begin(), extra.end());
+    const test::CliRun result = runCli(arguments);
+    EXPECT_EQ(result.code, 0) << result.err;
+    return cv::imread((dir / name).string(), cv::IMREAD_UNCHANGED);
+  };
+  const cv::Mat one = run("one.png", {"--threads", "1"});
+  const cv::Mat two = run("two.png", {"--threads", "2"});
+  ASSERT_EQ(one.type(), CV_16UC1);
+  EXPECT_EQ(cv::countNonZero(one != two), 0);
+  const cv::Mat unfilled = run("unfilled.png", {"--no-fill", "--left-right-check"});
+  ASSERT_EQ(unfilled.type(), CV_16UC1);
+  EXPECT_GE(shareAt(unfilled, 12 * 16, 40), 0.95);
+  const cv::Mat strip = unfilled.colRange(0, 12);
+  EXPECT_GE(1.0 - double(cv::countNonZero(strip)) / double(strip.total()), 0.9);
+  EXPECT_EQ(runCli({"disparity", "--left", pair.left.string(), "--right", pair.right.string(), "--threads", "-1",
+                    "--out", (dir / "bad.png").string()})
+                .code,
+            2);
+}
+
 TEST(PilotCli, DisparityErrors) {
   const fs::path dir = test::tempDir();
   const ShiftedPair pair = writeShiftedPair(dir, 5);
