@@ -16,6 +16,7 @@
 #include <system_error>
 
 #include "seampilot/core/atomic_file.h"
+#include "seampilot/core/yaml_text_check.h"
 
 namespace seampilot {
 namespace {
@@ -1067,6 +1068,10 @@ Result<Pipeline> Pipeline::load(const std::filesystem::path& file) {
   }
   // OpenCV 4.6 refuses YAML without a "%YAML" directive; the format has none.
   text = stripComments(text);
+  // Input that hangs OpenCV 4.6's parser is refused first (yaml_io.h).
+  if (const std::string problem = yamlTextProblem(text); !problem.empty()) {
+    return Status::error(name + ": not valid YAML: " + problem);
+  }
   int line_offset = 0;
   if (text.rfind("%YAML", 0) != 0) {
     text.insert(0, "%YAML:1.0\n");

@@ -10,6 +10,7 @@
 #include <string_view>
 
 #include "seampilot/core/atomic_file.h"
+#include "seampilot/core/yaml_text_check.h"
 
 namespace seampilot {
 namespace {
@@ -62,35 +63,71 @@ std::string formatNumber(double value) {
   return buffer;
 }
 
-namespace {
-
-// OpenCV 4.6's YAML parser never returns (fuzz finding, 100% CPU) on a file whose first key is
-// indented and a later line is indented less, e.g. " a: 1\nb,\n-". Such files are not valid
-// for SeamPilot anyway: report the line instead of parsing. Returns "" when the text is fine.
-std::string rootIndentProblem(const std::string& text) {
+std::string yamlTextProblem(std::string_view text) {
+  // SeamPilot files are single documents of plain text, the way cv::FileStorage writes them:
+  // a '%YAML' directive, '---' alone, then keys. OpenCV 4.6's YAML parser never returns
+  // (100% CPU, fuzz findings in tests/fuzz/regressions/*/opencv_yaml_hang*) on control
+  // bytes, on '---' or '...' followed by text on the same line, on directives after the
+  // document has begun and on lines indented less than the first key. None of those occur
+  // in a valid SeamPilot file, so they are refused here, naming the line, before OpenCV
+  // parses anything.
   std::size_t root_indent = std::string::npos;
   int root_line = 0, line_number = 0;
+  bool document_started = false, document_ended = false;
   for (std::size_t begin = 0; begin < text.size();) {
     std::size_t end = text.find('\n', begin);
-    if (end == std::string::npos) end = text.size();
-    const std::string_view line(text.data() + begin, end - begin);
+    if (end == std::string_view::npos) end = text.size();
+    const std::string_view line = text.substr(begin, end - begin);
     begin = end + 1;
     ++line_number;
+    for (std::size_t i = 0; i < line.size(); ++i) {
+      const auto byte = static_cast<unsigned char>(line[i]);
+      if ((byte < 0x20 && byte != '\t' && byte != '\r') || byte == 0x7f) {
+        char hex[8];
+        std::snprintf(hex, sizeof hex, "0x%02x", byte);
+        return detail::concat("line ", line_number, " holds the control byte ", hex, " (a YAML file is text)");
+      }
+      if (byte >= 0x80) {  // UTF-8: a lead byte and its continuation bytes
+        const int length = byte >= 0xf0 && byte < 0xf5 ? 4 : byte >= 0xe0 ? 3 : byte >= 0xc2 && byte < 0xe0 ? 2 : 0;
+        bool valid = length > 0 && i + length <= line.size();
+        for (int k = 1; valid && k < length; ++k) valid = (static_cast<unsigned char>(line[i + k]) & 0xc0) == 0x80;
+        if (!valid) return detail::concat("line ", line_number, " is not UTF-8 text");
+        i += length - 1;
+      }
+    }
     const std::size_t indent = line.find_first_not_of(" \t\r");
-    if (indent == std::string_view::npos || line[indent] == '#' || line[indent] == '%') continue;
-    if (line.substr(indent, 3) == "---" || line.substr(indent, 3) == "...") continue;
+    if (indent == std::string_view::npos || line[indent] == '#') continue;
+    const std::string_view marker = line.substr(0, 3);
+    if (indent == 0 && (marker == "---" || marker == "...")) {
+      const std::size_t rest = line.find_first_not_of(" \t\r", 3);
+      if (rest != std::string_view::npos && line[rest] != '#') {
+        return detail::concat("line ", line_number, ": '", marker, "' must stand alone on its line");
+      }
+      if (marker == "---") {
+        if (document_started) return detail::concat("line ", line_number, ": a second YAML document ('---')");
+        document_started = true;
+      } else {
+        document_ended = true;
+      }
+      continue;
+    }
+    if (document_ended) return detail::concat("line ", line_number, ": text after the end of the document ('...')");
+    if (line[indent] == '%') {
+      if (document_started || root_indent != std::string::npos || indent != 0) {
+        return detail::concat("line ", line_number, ": a '%' directive inside the document");
+      }
+      continue;
+    }
+    document_started = true;
     if (root_indent == std::string::npos) {
       root_indent = indent;
       root_line = line_number;
-      if (root_indent == 0) return {};  // the usual layout: nothing to check
     } else if (indent < root_indent) {
       return detail::concat("line ", line_number, " is indented less than the first key (line ", root_line, ")");
     }
   }
   return {};
 }
-
-}  // namespace
 
 Result<YamlReader> YamlReader::open(const std::filesystem::path& file) {
   std::error_code error;
@@ -100,7 +137,7 @@ Result<YamlReader> YamlReader::open(const std::filesystem::path& file) {
   {
     std::ifstream in(file, std::ios::binary);
     const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (const std::string problem = rootIndentProblem(text); !problem.empty())
+    if (const std::string problem = yamlTextProblem(text); !problem.empty())
       return Status::error(file.string() + ": not a readable YAML file: " + problem);
   }
   auto storage = std::make_shared<cv::FileStorage>();
