@@ -278,7 +278,16 @@ bool invertSymmetric3(const double m[6], double inverse[6]) {
 struct FitScratch {
   std::vector<unsigned char> inlier;
   std::vector<double> x1, x2;  // design columns
+  std::vector<double> work;    // for medians
 };
+
+// Median of `values` (reordered), 0 when empty.
+double medianOf(std::vector<double>& values) {
+  if (values.empty()) return 0.0;
+  const auto middle = values.begin() + static_cast<long>(values.size() / 2);
+  std::nth_element(values.begin(), middle, values.end());
+  return *middle;
+}
 
 LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<double>& offsets, cv::Point2d at,
                    FitScratch& scratch) {
@@ -323,7 +332,17 @@ LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<
   auto& inlier = scratch.inlier;
   auto& x1 = scratch.x1;
   auto& x2 = scratch.x2;
-  inlier.assign(n, 1);
+  // Start from the points near the median offset (a few wrong matches at a seam's end,
+  // with their lever, would otherwise tilt the first fit enough to keep them), with a
+  // gate from the median absolute deviation, never below 2 px (the offset's own trend
+  // over the window).
+  auto& work = scratch.work;
+  work.assign(offsets.begin(), offsets.end());
+  const double median_offset = medianOf(work);
+  for (size_t k = 0; k < n; ++k) work[k] = std::abs(offsets[k] - median_offset);
+  const double gate = std::max(2.0, 3.0 * 1.4826 * medianOf(work));
+  inlier.resize(n);
+  for (size_t k = 0; k < n; ++k) inlier[k] = std::abs(offsets[k] - median_offset) <= gate ? 1 : 0;
   x1.resize(n);
   x2.resize(n);
   for (size_t k = 0; k < n; ++k) {
@@ -366,7 +385,13 @@ LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<
     fit.rms = std::sqrt(ssr / used);
     fit.sigma = std::sqrt(std::max(sigma2, 1e-4) * std::max(inverse[0], 0.0));
     fit.ok = std::isfinite(fit.offset);
-    const double limit = std::max(3.0 * std::sqrt(sigma2), 0.4);
+    // Rejection limit from the inliers' median absolute residual (robust to the outliers
+    // still in), never below 0.4 px.
+    work.clear();
+    for (size_t k = 0; k < n; ++k) {
+      if (inlier[k]) work.push_back(std::abs(offsets[k] - (beta[0] + x1[k] * beta[1] + x2[k] * beta[2])));
+    }
+    const double limit = std::max(3.0 * 1.4826 * medianOf(work), 0.4);
     bool changed = false;
     for (size_t k = 0; k < n; ++k) {
       const double residual = offsets[k] - (beta[0] + x1[k] * beta[1] + x2[k] * beta[2]);
