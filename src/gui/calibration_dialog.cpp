@@ -26,6 +26,7 @@
 #include <QPromise>
 #include <QPushButton>
 #include <QSplitter>
+#include <QStackedWidget>
 #include <QTimer>
 #include <QVBoxLayout>
 #include <QValueAxis>
@@ -36,6 +37,9 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "seampilot/core/atomic_file.h"
+#include "seampilot/gui/dlt_page.h"
+#include "seampilot/gui/hand_eye_page.h"
+#include "seampilot/gui/psvs_page.h"
 
 namespace seampilot::gui {
 namespace {
@@ -55,11 +59,6 @@ constexpr double kBadCoverage = 0.25;
 constexpr double kFocalSigmaShare = 0.01;  // 1-sigma of fx against fx
 
 using Level = CalibrationQuality::Level;
-
-void worsen(CalibrationQuality& quality, Level level, const QString& reason) {
-  if (static_cast<int>(level) > static_cast<int>(quality.level)) quality.level = level;
-  quality.reasons << reason;
-}
 
 double median(std::vector<double> values) {
   if (values.empty()) return 0.0;
@@ -126,29 +125,6 @@ void judgeCamera(CalibrationQuality& quality, const QString& camera, const Intri
   }
 }
 
-// Shell-style patterns (and plain files) to files; each pattern's matches sorted by name.
-QStringList expandPatterns(const QStringList& entries, const QString& what, QString& error) {
-  QStringList files;
-  for (const QString& raw : entries) {
-    const QString entry = raw.trimmed();
-    if (entry.isEmpty()) continue;
-    const QFileInfo info(entry);
-    const QString name = info.fileName();
-    if (!name.contains(QLatin1Char('*')) && !name.contains(QLatin1Char('?')) && !name.contains(QLatin1Char('['))) {
-      files << entry;
-      continue;
-    }
-    const QDir dir = info.dir();
-    const QStringList matches = dir.entryList(QStringList{name}, QDir::Files, QDir::Name);
-    if (matches.isEmpty()) {
-      error = QObject::tr("%1 '%2' matches no file").arg(what, entry);
-      return {};
-    }
-    for (const QString& match : matches) files << dir.filePath(match);
-  }
-  return files;
-}
-
 Result<BoardDetection> detectFile(const QString& file, const BoardSpec& board) {
   const std::string path = file.toStdString();
   const cv::Mat image = cv::imread(path, cv::IMREAD_GRAYSCALE);
@@ -198,9 +174,9 @@ CalibrationOutcome work(QPromise<CalibrationOutcome>& promise, CalibrationOutcom
     QString error;
     const QStringList left = outcome.left_files;
     const QStringList right = outcome.right_files;
-    outcome.left_files = expandPatterns(left, QObject::tr("images"), error);
+    outcome.left_files = expandImagePatterns(left, QObject::tr("images"), error);
     if (error.isEmpty() && outcome.mode == CalibrationMode::kStereo) {
-      outcome.right_files = expandPatterns(right, QObject::tr("right images"), error);
+      outcome.right_files = expandImagePatterns(right, QObject::tr("right images"), error);
     }
     if (!error.isEmpty()) {
       outcome.error = error;
@@ -356,56 +332,7 @@ int viewCount(const CalibrationOutcome& outcome) {
                                                                        : outcome.stereo_views.size());
 }
 
-QStringList splitList(const QString& text) {
-  QStringList parts = text.split(QLatin1Char(';'), Qt::SkipEmptyParts);
-  for (QString& part : parts) part = part.trimmed();
-  parts.removeAll(QString());
-  return parts;
-}
-
 }  // namespace
-
-// A QImage scaled to fit, keeping its aspect ratio.
-class PictureView : public QWidget {
- public:
-  explicit PictureView(const QString& placeholder, QWidget* parent = nullptr)
-      : QWidget(parent), placeholder_(placeholder) {}
-  void setPicture(const QImage& picture) {
-    picture_ = picture;
-    update();
-  }
-  [[nodiscard]] const QImage& picture() const { return picture_; }
-
- protected:
-  void paintEvent(QPaintEvent* /*event*/) override {
-    QPainter painter(this);
-    painter.fillRect(rect(), palette().window());
-    if (picture_.isNull()) {
-      painter.drawText(rect(), Qt::AlignCenter | Qt::TextWordWrap, placeholder_);
-      return;
-    }
-    const QSize size = picture_.size().scaled(this->size(), Qt::KeepAspectRatio);
-    const QRect target(QPoint((width() - size.width()) / 2, (height() - size.height()) / 2), size);
-    painter.setRenderHint(QPainter::SmoothPixmapTransform);
-    painter.drawImage(target, picture_);
-  }
-
- private:
-  QString placeholder_;
-  QImage picture_;
-};
-
-QString CalibrationQuality::word() const {
-  switch (level) {
-    case Level::kGood:
-      return QObject::tr("good");
-    case Level::kMarginal:
-      return QObject::tr("marginal");
-    case Level::kBad:
-      return QObject::tr("bad");
-  }
-  return {};
-}
 
 CalibrationQuality judgeIntrinsics(const IntrinsicsCalibration& calibration) {
   CalibrationQuality quality;
@@ -473,18 +400,29 @@ CalibrationDialog::~CalibrationDialog() {
 }
 
 void CalibrationDialog::buildUi() {
-  auto* layout = new QVBoxLayout(this);
+  auto* outer = new QVBoxLayout(this);
+  auto* mode_row = new QHBoxLayout();
+  mode_box_ = new QComboBox(this);
+  mode_box_->setObjectName(QStringLiteral("calibrationMode"));
+  mode_box_->addItem(tr("Camera intrinsics (one camera, Zhang)"));
+  mode_box_->addItem(tr("Stereo rig (two cameras)"));
+  mode_box_->addItem(tr("Hand-eye F_T_C (camera on the robot's flange)"));
+  mode_box_->addItem(tr("DLT target rig (seed 001)"));
+  mode_box_->addItem(tr("PSVS (one camera, mirrors)"));
+  mode_box_->setToolTip(tr("What to calibrate; each writes the files of seampilot-cli calibrate"));
+  connect(mode_box_, &QComboBox::currentIndexChanged, this, [this] { updateModeWidgets(); });
+  mode_row->addWidget(new QLabel(tr("Calibrate"), this));
+  mode_row->addWidget(mode_box_, 1);
+  outer->addLayout(mode_row);
+  stack_ = new QStackedWidget(this);
+  outer->addWidget(stack_, 1);
+  auto* classic = new QWidget(stack_);
+  auto* layout = new QVBoxLayout(classic);
+  layout->setContentsMargins(0, 0, 0, 0);
 
   // Inputs.
   auto* inputs = new QGroupBox(tr("Images and board"), this);
   auto* form = new QGridLayout(inputs);
-  mode_box_ = new QComboBox(inputs);
-  mode_box_->addItem(tr("Camera intrinsics (one camera, Zhang)"));
-  mode_box_->addItem(tr("Stereo rig (two cameras)"));
-  mode_box_->setToolTip(tr("What to calibrate (hand-eye, PSVS and DLT: seampilot-cli calibrate)"));
-  connect(mode_box_, &QComboBox::currentIndexChanged, this, [this] { updateModeWidgets(); });
-  form->addWidget(new QLabel(tr("Calibrate"), inputs), 0, 0);
-  form->addWidget(mode_box_, 0, 1, 1, 2);
 
   auto add_images = [this, inputs, form](int row, QLabel*& label, QLineEdit*& edit, QPushButton** browse_out) {
     label = new QLabel(inputs);
@@ -637,18 +575,44 @@ void CalibrationDialog::buildUi() {
   message_label_->setWordWrap(true);
   message_label_->setTextInteractionFlags(Qt::TextSelectableByMouse);
   layout->addWidget(message_label_);
+
+  stack_->addWidget(classic);
+  hand_eye_page_ = new HandEyePage(stack_);
+  dlt_page_ = new DltPage(stack_);
+  psvs_page_ = new PsvsPage(stack_);
+  for (CalibrationPage* page : {static_cast<CalibrationPage*>(hand_eye_page_), static_cast<CalibrationPage*>(dlt_page_),
+                                static_cast<CalibrationPage*>(psvs_page_)}) {
+    stack_->addWidget(page);
+    connect(page, &CalibrationPage::closeRequested, this, &QDialog::reject);
+    connect(page, &CalibrationPage::calibrationFinished, this, &CalibrationDialog::calibrationFinished);
+  }
+}
+
+CalibrationPage* CalibrationDialog::currentPage() const {
+  switch (mode()) {
+    case CalibrationMode::kHandEye:
+      return hand_eye_page_;
+    case CalibrationMode::kDlt:
+      return dlt_page_;
+    case CalibrationMode::kPsvs:
+      return psvs_page_;
+    default:
+      return nullptr;
+  }
 }
 
 void CalibrationDialog::setMode(CalibrationMode mode) {
-  mode_box_->setCurrentIndex(mode == CalibrationMode::kIntrinsics ? 0 : 1);
+  mode_box_->setCurrentIndex(static_cast<int>(mode));
   updateModeWidgets();
 }
 
 CalibrationMode CalibrationDialog::mode() const {
-  return mode_box_->currentIndex() == 0 ? CalibrationMode::kIntrinsics : CalibrationMode::kStereo;
+  return static_cast<CalibrationMode>(std::max(0, mode_box_->currentIndex()));
 }
 
 void CalibrationDialog::updateModeWidgets() {
+  const int index = static_cast<int>(mode());
+  stack_->setCurrentIndex(index <= static_cast<int>(CalibrationMode::kStereo) ? 0 : index - 1);
   const bool stereo = mode() == CalibrationMode::kStereo;
   left_label_->setText(stereo ? tr("Left images") : tr("Images"));
   right_label_->setText(tr("Right images"));
@@ -693,6 +657,7 @@ void CalibrationDialog::validateBoard() {
 }
 
 bool CalibrationDialog::run() {
+  if (CalibrationPage* page = currentPage()) return page->run();
   if (isBusy()) {
     report(tr("a calibration is already running"), true);
     return false;
@@ -705,8 +670,8 @@ bool CalibrationDialog::run() {
   CalibrationOutcome input;
   input.mode = mode();
   input.board = *board;
-  input.left_files = splitList(left_edit_->text());
-  input.right_files = splitList(right_edit_->text());
+  input.left_files = splitFileList(left_edit_->text());
+  input.right_files = splitFileList(right_edit_->text());
   if (input.left_files.isEmpty() || (input.mode == CalibrationMode::kStereo && input.right_files.isEmpty())) {
     report(
         input.mode == CalibrationMode::kStereo ? tr("choose the left and the right images") : tr("choose the images"),
@@ -730,6 +695,7 @@ void CalibrationDialog::startWorker(CalibrationOutcome input, bool detect) {
 }
 
 void CalibrationDialog::cancel() {
+  if (CalibrationPage* page = currentPage()) return page->cancel();
   if (!isBusy()) return;
   cancel_flag_->store(true);
   watcher_->cancel();
@@ -737,10 +703,12 @@ void CalibrationDialog::cancel() {
 }
 
 bool CalibrationDialog::isBusy() const {
+  if (CalibrationPage* page = currentPage()) return page->isBusy();
   return watcher_->isRunning();
 }
 
 bool CalibrationDialog::waitUntilIdle(int timeout_ms) {
+  if (CalibrationPage* page = currentPage()) return page->waitUntilIdle(timeout_ms);
   QElapsedTimer timer;
   timer.start();
   // finished() is delivered through the event loop, so wait for the button state it sets too.
@@ -827,6 +795,7 @@ bool CalibrationDialog::dropViews(const QStringList& names) {
 }
 
 bool CalibrationDialog::save(const QString& dir) {
+  if (CalibrationPage* page = currentPage()) return page->save(dir);
   if (!hasResult()) {
     report(tr("nothing to save: run a calibration first"), true);
     return false;

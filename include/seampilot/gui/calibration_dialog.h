@@ -6,7 +6,9 @@
 // per-view reprojection errors as a bar chart, the parameters, and a verdict in plain words
 // (good / marginal / bad with the reasons). A view can be dropped and the rest recalibrated
 // (detections are kept, only the solve is repeated). Save writes the files of
-// `seampilot-cli calibrate` through the core writers (atomic).
+// `seampilot-cli calibrate` through the core writers (atomic). The hand-eye, DLT rig and PSVS
+// calibrations are pages of the same dialog, chosen in its "Calibrate" box (hand_eye_page.h,
+// dlt_page.h, psvs_page.h).
 #pragma once
 
 #include <QDialog>
@@ -19,6 +21,7 @@
 #include <vector>
 
 #include "seampilot/core/calibration.h"
+#include "seampilot/gui/calibration_page.h"
 
 class QChartView;
 class QComboBox;
@@ -28,20 +31,16 @@ class QListWidget;
 class QPlainTextEdit;
 class QProgressBar;
 class QPushButton;
+class QStackedWidget;
 
 namespace seampilot::gui {
 
-class PictureView;  // an image scaled to fit (calibration_dialog.cpp)
+class HandEyePage;
+class DltPage;
+class PsvsPage;
 
-enum class CalibrationMode { kIntrinsics, kStereo };
-
-// The verdict shown to the technician; thresholds in docs/calibration.md ("GUI").
-struct CalibrationQuality {
-  enum class Level { kGood, kMarginal, kBad };
-  Level level = Level::kGood;
-  QStringList reasons;                 // one line per criterion that is not good (empty when good)
-  [[nodiscard]] QString word() const;  // "good", "marginal", "bad"
-};
+// The order of the dialog's "Calibrate" box.
+enum class CalibrationMode { kIntrinsics, kStereo, kHandEye, kDlt, kPsvs };
 CalibrationQuality judgeIntrinsics(const seampilot::IntrinsicsCalibration& calibration);
 CalibrationQuality judgeStereo(const seampilot::StereoCalibration& calibration);
 
@@ -75,6 +74,8 @@ class CalibrationDialog : public QDialog {
   // Empty when the board text parses, else the parser's message.
   [[nodiscard]] QString boardProblem() const;
 
+  // run(), cancel(), isBusy(), waitUntilIdle() and save() act on the current page in the
+  // hand-eye, DLT and PSVS modes.
   // Starts detection + calibration in the background; false (message shown) when the inputs
   // are refused before starting (bad board, no images, busy). A pattern matching nothing, an
   // unreadable file or too few views is a message once the worker is done.
@@ -104,6 +105,13 @@ class CalibrationDialog : public QDialog {
   [[nodiscard]] bool lastOperationFailed() const { return last_failed_; }
   void selectView(int row);
 
+  // The hand-eye, DLT rig and PSVS pages (shown when their mode is chosen).
+  [[nodiscard]] HandEyePage* handEyePage() const { return hand_eye_page_; }
+  [[nodiscard]] DltPage* dltPage() const { return dlt_page_; }
+  [[nodiscard]] PsvsPage* psvsPage() const { return psvs_page_; }
+  // The page of the current mode, or nullptr in the intrinsics / stereo modes.
+  [[nodiscard]] CalibrationPage* currentPage() const;
+
  Q_SIGNALS:
   void calibrationFinished(bool ok);
 
@@ -128,6 +136,10 @@ class CalibrationDialog : public QDialog {
   std::shared_ptr<std::atomic<bool>> cancel_flag_;
 
   QComboBox* mode_box_ = nullptr;
+  QStackedWidget* stack_ = nullptr;
+  HandEyePage* hand_eye_page_ = nullptr;
+  DltPage* dlt_page_ = nullptr;
+  PsvsPage* psvs_page_ = nullptr;
   QLineEdit* left_edit_ = nullptr;
   QLineEdit* right_edit_ = nullptr;
   QLabel* left_label_ = nullptr;
