@@ -33,6 +33,7 @@
 #include "seampilot/gui/edge_picker_dock.h"
 #include "seampilot/gui/histogram_view.h"
 #include "seampilot/gui/image_view.h"
+#include "seampilot/gui/live_pilot_panel.h"
 #include "seampilot/gui/log_view.h"
 #include "seampilot/gui/magnifier.h"
 #include "seampilot/gui/path_3d_view.h"
@@ -203,6 +204,8 @@ void MainWindow::buildDocks() {
   picker->raise();
   tabifyDockWidget(view3d, system);
   tabifyDockWidget(system, jog_dock);
+  tabifyDockWidget(jog_dock, addDock(tr("Live pilot"), QStringLiteral("livePilotDock"),
+                                     new LivePilotPanel(system_panel_, this), Qt::RightDockWidgetArea));
   view3d->raise();
   resizeDocks({path, view3d}, {420, 380}, Qt::Vertical);
   resizeDocks({pipeline, picker}, {330, 470}, Qt::Vertical);
