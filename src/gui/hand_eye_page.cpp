@@ -15,6 +15,7 @@
 #include <QLabel>
 #include <QLineEdit>
 #include <QLineSeries>
+#include <QListWidget>
 #include <QPushButton>
 #include <QSplitter>
 #include <QTableWidget>
@@ -23,6 +24,7 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "seampilot/core/atomic_file.h"
 #include "seampilot/core/rig_io.h"
@@ -226,6 +228,38 @@ HandEyePage::HandEyePage(QWidget* parent) : CalibrationPage(parent) {
   form->setColumnStretch(1, 1);
   layout->addWidget(inputs);
 
+  // Collect: samples taken from the robot here, scored as they come in.
+  collect_box_ = new QGroupBox(tr("Collect from the robot"), this);
+  collect_box_->setObjectName(QStringLiteral("collectSamples"));
+  auto* collect = new QGridLayout(collect_box_);
+  collect_edit_ = new QLineEdit(collect_box_);
+  collect_edit_->setPlaceholderText(tr("folder the captured images and samples.yml are written to"));
+  collect_edit_->setToolTip(tr("A samples.yml already in the folder is continued"));
+  auto* collect_browse = new QPushButton(tr("Choose…"), collect_box_);
+  connect(collect_browse, &QPushButton::clicked, this, [this] {
+    const QString dir = QFileDialog::getExistingDirectory(this, tr("Folder for the collected samples"));
+    if (!dir.isEmpty()) collect_edit_->setText(dir);
+  });
+  auto* capture = new QPushButton(tr("Capture sample"), collect_box_);
+  capture->setObjectName(QStringLiteral("captureSample"));
+  capture->setToolTip(tr("Grab a frame and the robot's flange pose now, detect the board, add the sample"));
+  connect(capture, &QPushButton::clicked, this, [this] { captureSample(); });
+  auto* remove = new QPushButton(tr("Remove last"), collect_box_);
+  remove->setObjectName(QStringLiteral("removeLastSample"));
+  connect(remove, &QPushButton::clicked, this, [this] { removeLastSample(); });
+  collected_list_ = new QListWidget(collect_box_);
+  collected_list_->setObjectName(QStringLiteral("collectedSamples"));
+  collected_list_->setMaximumHeight(110);
+  collect->addWidget(new QLabel(tr("Samples folder"), collect_box_), 0, 0);
+  collect->addWidget(collect_edit_, 0, 1);
+  collect->addWidget(collect_browse, 0, 2);
+  collect->addWidget(capture, 1, 0);
+  collect->addWidget(remove, 1, 2);
+  collect->addWidget(collected_list_, 1, 1, 2, 1);
+  collect->setColumnStretch(1, 1);
+  layout->addWidget(collect_box_);
+  updateCollectEnabled();
+
   auto* splitter = new QSplitter(Qt::Horizontal, this);
   auto* methods_box = new QGroupBox(tr("The five OpenCV methods and the joint refinement"), splitter);
   auto* methods_layout = new QVBoxLayout(methods_box);
@@ -283,6 +317,214 @@ const PoseDiversity* HandEyePage::diversity() const {
 
 QString HandEyePage::diversityText() const {
   return diversity_label_->text();
+}
+
+void HandEyePage::setSampleSources(PoseSource world_from_flange, FrameSource grab_frame) {
+  pose_source_ = std::move(world_from_flange);
+  frame_source_ = std::move(grab_frame);
+  updateCollectEnabled();
+}
+
+void HandEyePage::setCollectFolder(const QString& dir) {
+  collect_edit_->setText(dir);
+}
+
+void HandEyePage::updateCollectEnabled() {
+  const bool connected = pose_source_ && frame_source_;
+  collect_box_->setEnabled(connected);
+  collect_box_->setToolTip(connected ? tr("Move the robot to a new pose (tilted about a different axis), then "
+                                          "Capture sample; the pose diversity updates at once")
+                                     : tr("Connect the robot (Jog pad) and configure a camera in the capture "
+                                          "selector to collect samples here; or load a samples / pose file above"));
+}
+
+Status HandEyePage::writeCollected() {
+  const fs::path file = collect_dir_ / "samples.yml";
+  if (collected_.samples.empty()) {
+    std::error_code error;
+    fs::remove(file, error);
+    return Status::ok();
+  }
+  return writeHandEyeSamples(file, collected_);
+}
+
+void HandEyePage::showCollected() {
+  collected_list_->clear();
+  std::vector<Isometry3> poses;
+  int with_points = 0;
+  for (std::size_t i = 0; i < collected_.samples.size(); ++i) {
+    const HandEyeSample& sample = collected_.samples[i];
+    poses.push_back(sample.world_from_flange);
+    if (!sample.image_points.empty()) ++with_points;
+    const Eigen::Vector3d t = sample.world_from_flange.translation();
+    const Eigen::AngleAxisd r(sample.world_from_flange.rotation());
+    collected_list_->addItem(tr("%1: %2  W_T_F (%3, %4, %5) mm, %6 deg about (%7, %8, %9)")
+                                 .arg(i + 1)
+                                 .arg(QString::fromStdString(sample.image))
+                                 .arg(t.x(), 0, 'f', 1)
+                                 .arg(t.y(), 0, 'f', 1)
+                                 .arg(t.z(), 0, 'f', 1)
+                                 .arg(radToDeg(r.angle()), 0, 'f', 1)
+                                 .arg(r.axis().x(), 0, 'f', 2)
+                                 .arg(r.axis().y(), 0, 'f', 2)
+                                 .arg(r.axis().z(), 0, 'f', 2));
+  }
+  collected_list_->scrollToBottom();
+  if (collected_.samples.empty()) {
+    diversity_.reset();
+    diversity_label_->setText(tr("(no samples)"));
+    return;
+  }
+  diversity_ = assessPoseDiversity(poses);
+  showDiversity(*diversity_, with_points, static_cast<int>(collected_.samples.size()));
+  // The collection is the page's samples file: the solve and Save use it as a loaded one.
+  samples_edit_->setText(QString::fromStdString((collect_dir_ / "samples.yml").string()));
+  images_edit_->clear();
+}
+
+bool HandEyePage::captureSample() {
+  if (!pose_source_ || !frame_source_) {
+    report(tr("connect the robot and a camera to collect samples"), true);
+    return false;
+  }
+  if (isBusy()) {
+    report(tr("wait for the solve to end"), true);
+    return false;
+  }
+  const QString folder = collect_edit_->text().trimmed();
+  if (folder.isEmpty()) {
+    report(tr("choose the folder the collected samples are written to"), true);
+    return false;
+  }
+  const fs::path dir = fs::absolute(fs::path(folder.toStdString()));
+  if (dir != collect_dir_) {
+    // Another folder: a new collection, continuing the samples.yml found there.
+    collected_ = {};
+    collect_dir_ = dir;
+    if (fs::exists(dir / "samples.yml")) {
+      auto set = readHandEyeSamples(dir / "samples.yml");
+      if (!set) {
+        collect_dir_.clear();
+        report(QString::fromStdString(set.message()), true);
+        return false;
+      }
+      collected_ = std::move(*set);
+    }
+  }
+  const std::string spec =
+      board_edit_->text().trimmed().isEmpty() ? collected_.board : board_edit_->text().trimmed().toStdString();
+  if (spec.empty()) {
+    report(tr("type the board in the Board field (e.g. chessboard:9x6:25) before capturing"), true);
+    return false;
+  }
+  auto board = parseBoardSpec(spec);
+  if (!board) {
+    report(tr("board: %1").arg(QString::fromStdString(board.message())), true);
+    return false;
+  }
+  if (!collected_.samples.empty() && !collected_.board.empty() && collected_.board != board->toString()) {
+    report(tr("%1 holds samples of board %2, not %3: choose another folder")
+               .arg(QString::fromStdString((dir / "samples.yml").string()), QString::fromStdString(collected_.board),
+                    QString::fromStdString(board->toString())),
+           true);
+    return false;
+  }
+  // The pose first, then the frame: the robot stands still while both are read.
+  const std::optional<Isometry3> world_from_flange = pose_source_();
+  if (!world_from_flange) {
+    report(tr("no robot pose: connect the robot and wait for its pose (Jog pad)"), true);
+    return false;
+  }
+  const cv::Mat frame = frame_source_();
+  if (frame.empty()) {
+    report(tr("the camera gave no frame"), true);
+    return false;
+  }
+  if (frame.depth() != CV_8U || (frame.channels() != 1 && frame.channels() != 3 && frame.channels() != 4)) {
+    report(tr("the camera frame is not 8-bit grey, BGR or BGRA"), true);
+    return false;
+  }
+  cv::Mat grey = frame;
+  if (frame.channels() == 3) cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
+  if (frame.channels() == 4) cv::cvtColor(frame, grey, cv::COLOR_BGRA2GRAY);
+  auto detection = detectBoard(grey, *board);
+  if (!detection) {
+    report(QString::fromStdString(detection.message()), true);
+    return false;
+  }
+  if (!detection->found) {
+    report(tr("board %1 not found in the frame: sample not added (the whole board must be in view)")
+               .arg(QString::fromStdString(board->toString())),
+           true);
+    return false;
+  }
+  if (static_cast<int>(detection->image_points.size()) != board->pointCount()) {
+    // samples.yml keeps every board point in order: a partial (ChArUco) view cannot be stored.
+    report(tr("only %1 of the %2 board points seen: sample not added (the whole board must be in view)")
+               .arg(detection->image_points.size())
+               .arg(board->pointCount()),
+           true);
+    return false;
+  }
+  std::error_code error;
+  fs::create_directories(dir, error);
+  if (error) {
+    report(tr("%1: cannot create the folder: %2")
+               .arg(QString::fromStdString(dir.string()), QString::fromStdString(error.message())),
+           true);
+    return false;
+  }
+  std::string name;
+  for (std::size_t index = collected_.samples.size();; ++index) {
+    char buffer[32];
+    std::snprintf(buffer, sizeof(buffer), "sample_%03zu.png", index);
+    name = buffer;
+    if (!fs::exists(dir / name, error)) break;
+  }
+  const fs::path image_file = dir / name;
+  Status written = writeFileAtomically(image_file, [&](const fs::path& temporary) -> Status {
+    if (!cv::imwrite(temporary.string(), frame)) return Status::error(image_file.string() + ": cannot write the image");
+    return Status::ok();
+  });
+  if (!written) {
+    report(QString::fromStdString(written.message()), true);
+    return false;
+  }
+  collected_.board = board->toString();
+  collected_.samples.push_back({name, *world_from_flange, detection->image_points});
+  if (Status s = writeCollected(); !s) {
+    collected_.samples.pop_back();
+    fs::remove(image_file, error);
+    report(QString::fromStdString(s.message()), true);
+    return false;
+  }
+  showCollected();
+  report(tr("sample %1 captured: %2 board corners, %3")
+             .arg(collected_.samples.size())
+             .arg(detection->image_points.size())
+             .arg(QString::fromStdString(image_file.string())),
+         false);
+  return true;
+}
+
+bool HandEyePage::removeLastSample() {
+  if (collected_.samples.empty()) {
+    report(tr("no collected sample to remove"), true);
+    return false;
+  }
+  const HandEyeSample last = collected_.samples.back();
+  collected_.samples.pop_back();
+  if (Status s = writeCollected(); !s) {
+    collected_.samples.push_back(last);
+    report(QString::fromStdString(s.message()), true);
+    return false;
+  }
+  std::error_code error;
+  if (!last.image.empty()) fs::remove(collect_dir_ / last.image, error);
+  showCollected();
+  report(tr("removed %1: %2 samples left").arg(QString::fromStdString(last.image)).arg(collected_.samples.size()),
+         false);
+  return true;
 }
 
 bool HandEyePage::loadSamples() {

@@ -9,7 +9,9 @@
 #include <QBarSet>
 #include <QChart>
 #include <QChartView>
+#include <QGroupBox>
 #include <QLineSeries>
+#include <QListWidget>
 #include <QPixmap>
 #include <QPushButton>
 #include <QSignalSpy>
@@ -85,21 +87,27 @@ struct HandEyeScene {
   std::vector<Isometry3> world_from_flange;
 };
 
+// The i-th camera pose seen from the board: tilted 10-32 deg about varying axes, rolled, looking
+// at the board's centre from 450-560 mm.
+Isometry3 variedBoardFromCamera(int i) {
+  const Eigen::Vector3d centre(100, 62.5, 0);
+  const Eigen::Vector3d axis = Eigen::Vector3d(std::cos(1.7 * i), std::sin(1.7 * i), 0).normalized();
+  const Eigen::Matrix3d tilt = Eigen::AngleAxisd(degToRad(10.0 + 2.0 * i), axis).toRotationMatrix();
+  const Eigen::Matrix3d roll =
+      Eigen::AngleAxisd(degToRad(-40.0 + 7.0 * i), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Matrix3d board_rotation_camera = tilt * roll;
+  const Eigen::Vector3d position = centre - board_rotation_camera.col(2) * (450.0 + 10 * i);
+  return makeIsometry(board_rotation_camera, position);
+}
+
 // 12 rendered board images from poses tilted 10-32 deg about varying axes, 450-560 mm away (as
 // tests/cli/calibrate_cli_test.cpp), and a pose file holding only the robot poses.
 HandEyeScene writeHandEyeInputs(const fs::path& dir) {
   HandEyeScene scene;
   EXPECT_TRUE(writeRosCameraInfo(dir / "camera_info.yaml", scene.camera, "tool"));
   HandEyeSampleSet set{scene.board.toString(), {}};
-  const Eigen::Vector3d centre(100, 62.5, 0);
   for (int i = 0; i < 12; ++i) {
-    const Eigen::Vector3d axis = Eigen::Vector3d(std::cos(1.7 * i), std::sin(1.7 * i), 0).normalized();
-    const Eigen::Matrix3d tilt = Eigen::AngleAxisd(degToRad(10.0 + 2.0 * i), axis).toRotationMatrix();
-    const Eigen::Matrix3d roll =
-        Eigen::AngleAxisd(degToRad(-40.0 + 7.0 * i), Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    const Eigen::Matrix3d board_rotation_camera = tilt * roll;
-    const Eigen::Vector3d position = centre - board_rotation_camera.col(2) * (450.0 + 10 * i);
-    const Isometry3 board_from_camera = makeIsometry(board_rotation_camera, position);
+    const Isometry3 board_from_camera = variedBoardFromCamera(i);
     const cv::Mat image = renderChessboard(scene.board, scene.camera, board_from_camera.inverse());
     char name[32];
     std::snprintf(name, sizeof(name), "pose%02d.png", i);
@@ -258,6 +266,143 @@ TEST(CalibrationPages, HandEyeWarnsAboutParallelAxesAndNamesAMissingFile) {
   EXPECT_FALSE(clickCalibrateAndWait(page));
   EXPECT_TRUE(page.lastMessage().contains(QStringLiteral("no_such_samples.yml"))) << page.lastMessage().toStdString();
   EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
+// Collecting in the dialog: the robot and camera sources are a synthesized scene (the board
+// rendered for the current flange pose), the score updates at each capture, the collection
+// solves and saves as a loaded samples file.
+TEST(CalibrationPages, HandEyeCollectsSamplesFromTheRobotScoresThemAtOnceAndSolves) {
+  test::application();
+  const fs::path dir = tempDir();
+  HandEyeScene scene;
+  ASSERT_TRUE(writeRosCameraInfo(dir / "camera_info.yaml", scene.camera, "tool"));
+  std::optional<Isometry3> robot_pose;  // what the robot reports now
+  bool board_in_view = true;
+  const auto grab = [&]() -> cv::Mat {
+    if (!robot_pose) return {};
+    const Isometry3 board_from_camera = scene.world_from_board.inverse() * *robot_pose * scene.flange_from_camera;
+    const cv::Mat image = toGrey8(renderChessboard(scene.board, scene.camera, board_from_camera.inverse()));
+    return board_in_view ? image : cv::Mat(image.size(), CV_8UC1, cv::Scalar(128));
+  };
+  const auto flange_pose_for = [&](const Isometry3& board_from_camera) {
+    return Isometry3(scene.world_from_board * board_from_camera * scene.flange_from_camera.inverse());
+  };
+
+  CalibrationDialog dialog;
+  dialog.resize(1400, 1000);
+  dialog.show();
+  dialog.setMode(CalibrationMode::kHandEye);
+  HandEyePage& page = *dialog.handEyePage();
+  // No sources: the group is disabled and says why.
+  ASSERT_NE(page.collectGroup(), nullptr);
+  EXPECT_FALSE(page.collectGroup()->isEnabled());
+  EXPECT_TRUE(page.collectGroup()->toolTip().contains(QStringLiteral("Connect the robot")))
+      << page.collectGroup()->toolTip().toStdString();
+  EXPECT_FALSE(page.captureSample());
+
+  page.setSampleSources([&] { return robot_pose; }, grab);
+  EXPECT_TRUE(page.collectGroup()->isEnabled());
+  const fs::path collect = dir / "collected";
+  page.setCollectFolder(qPath(collect));
+  page.setCameraFile(qPath(dir / "camera_info.yaml"));
+  auto* capture = page.findChild<QPushButton*>(QStringLiteral("captureSample"));
+  auto* remove = page.findChild<QPushButton*>(QStringLiteral("removeLastSample"));
+  auto* list = page.findChild<QListWidget*>(QStringLiteral("collectedSamples"));
+  ASSERT_TRUE(capture && remove && list);
+
+  // Refused, nothing added: no board named, no robot pose, the board not in view.
+  robot_pose = flange_pose_for(variedBoardFromCamera(0));
+  EXPECT_FALSE(page.captureSample());
+  EXPECT_TRUE(page.lastMessage().contains(QStringLiteral("Board field"))) << page.lastMessage().toStdString();
+  page.setBoard(QString::fromStdString(scene.board.toString()));
+  robot_pose.reset();
+  EXPECT_FALSE(page.captureSample());
+  EXPECT_TRUE(page.lastMessage().contains(QStringLiteral("no robot pose"))) << page.lastMessage().toStdString();
+  robot_pose = flange_pose_for(variedBoardFromCamera(0));
+  board_in_view = false;
+  EXPECT_FALSE(page.captureSample());
+  EXPECT_TRUE(page.lastMessage().contains(QStringLiteral("not found"))) << page.lastMessage().toStdString();
+  board_in_view = true;
+  EXPECT_EQ(page.collectedCount(), 0);
+  EXPECT_FALSE(fs::exists(collect / "samples.yml"));
+
+  // Two near-identical poses (0.5 deg, 1 mm apart): warned at once, before any solve.
+  std::vector<Isometry3> poses;
+  QTest::mouseClick(capture, Qt::LeftButton);
+  ASSERT_EQ(page.collectedCount(), 1) << page.lastMessage().toStdString();
+  poses.push_back(*robot_pose);
+  const Isometry3 nudge = makeIsometry(Eigen::AngleAxisd(degToRad(0.5), Eigen::Vector3d::UnitX()).toRotationMatrix(),
+                                       Eigen::Vector3d(1, 0, 0));
+  robot_pose = *robot_pose * nudge;
+  QTest::mouseClick(capture, Qt::LeftButton);
+  ASSERT_EQ(page.collectedCount(), 2) << page.lastMessage().toStdString();
+  ASSERT_NE(page.diversity(), nullptr);
+  EXPECT_EQ(page.diversity()->pose_count, 2);
+  EXPECT_EQ(page.diversity()->degenerate_pairs, 1);
+  EXPECT_TRUE(page.diversityText().contains(QStringLiteral("too little rotation")))
+      << page.diversityText().toStdString();
+  EXPECT_TRUE(page.diversityText().contains(QStringLiteral("no rotation information")))
+      << page.diversityText().toStdString();
+  EXPECT_EQ(list->count(), 2);
+  EXPECT_FALSE(page.hasResult());
+
+  // Remove last: the near-identical one goes, with its image.
+  ASSERT_TRUE(fs::exists(collect / "sample_001.png"));
+  QTest::mouseClick(remove, Qt::LeftButton);
+  EXPECT_EQ(page.collectedCount(), 1);
+  EXPECT_EQ(list->count(), 1);
+  EXPECT_FALSE(fs::exists(collect / "sample_001.png"));
+
+  // Varied poses: the warnings clear; the score is the core's for the poses collected.
+  for (int i = 1; i < 12; ++i) {
+    robot_pose = flange_pose_for(variedBoardFromCamera(i));
+    QTest::mouseClick(capture, Qt::LeftButton);
+    ASSERT_EQ(page.collectedCount(), i + 1) << page.lastMessage().toStdString();
+    poses.push_back(*robot_pose);
+    const PoseDiversity expected = assessPoseDiversity(poses);
+    EXPECT_DOUBLE_EQ(page.diversity()->score, expected.score);
+    EXPECT_TRUE(page.diversityText().contains(QString::number(expected.score, 'f', 2)));
+  }
+  EXPECT_EQ(list->count(), 12);
+  EXPECT_TRUE(page.diversity()->warnings.empty()) << page.diversityText().toStdString();
+  EXPECT_FALSE(page.diversityText().contains(QStringLiteral("⚠"))) << page.diversityText().toStdString();
+  std::printf("[ handeye collect ] 12 samples, pose diversity %.3f\n", page.diversity()->score);
+  auto on_disk = readHandEyeSamples(collect / "samples.yml");
+  ASSERT_TRUE(on_disk) << on_disk.message();
+  ASSERT_EQ(on_disk->samples.size(), 12u);
+  for (std::size_t i = 0; i < 12; ++i) {
+    EXPECT_MATRIX_NEAR(on_disk->samples[i].world_from_flange.matrix(), poses[i].matrix(), 1e-9);
+    EXPECT_TRUE(fs::exists(collect / on_disk->samples[i].image)) << on_disk->samples[i].image;
+  }
+  screenshot(dialog, "calibration_handeye_collect.png");
+
+  // Solve on the collected samples: against the truth with the loaded-samples test's targets.
+  ASSERT_TRUE(clickCalibrateAndWait(page)) << page.lastMessage().toStdString();
+  const HandEyeResult* result = page.result();
+  ASSERT_NE(result, nullptr);
+  const Isometry3& solved = result->refined.flange_from_camera;
+  const double rotation_error = radToDeg(rotationDistance(solved.rotation(), scene.flange_from_camera.rotation()));
+  const double translation_error = (solved.translation() - scene.flange_from_camera.translation()).norm();
+  std::printf("[ handeye collect ] rotation error %.4f deg, translation error %.3f mm, reprojection %.3f px\n",
+              rotation_error, translation_error, result->refined.reprojection_rms_px);
+  EXPECT_LE(rotation_error, 0.05);
+  EXPECT_LE(translation_error, 0.5);
+  EXPECT_EQ(result->per_pose.size(), 12u);
+  EXPECT_TRUE(result->skipped.empty());
+
+  // Save writes the collected samples with their images.
+  const fs::path out = dir / "he";
+  ASSERT_TRUE(page.save(qPath(out))) << page.lastMessage().toStdString();
+  auto saved = readHandEyeSamples(out / "samples" / "samples.yml");
+  ASSERT_TRUE(saved) << saved.message();
+  ASSERT_EQ(saved->samples.size(), 12u);
+  for (const auto& sample : saved->samples) {
+    EXPECT_EQ(sample.image_points.size(), static_cast<std::size_t>(scene.board.pointCount()));
+    EXPECT_TRUE(fs::exists(out / "samples" / sample.image)) << sample.image;
+  }
+  auto written = readHandEye(out / "handeye.yml");
+  ASSERT_TRUE(written) << written.message();
+  EXPECT_MATRIX_NEAR(written->matrix(), solved.matrix(), 1e-9);
 }
 
 // ---- DLT rig ----

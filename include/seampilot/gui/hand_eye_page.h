@@ -6,8 +6,14 @@
 // the joint refinement) runs on the worker; the methods side by side in a table, the per-pose
 // residuals (mm and degrees) as a chart, the verdict; Save writes handeye.yml, report.json,
 // report.txt and samples/ (images + samples.yml with the detections: re-solvable later).
+// The Collect group takes samples from the robot inside the dialog: the embedding code hands in
+// a pose source (W_T_F) and a frame source; each capture detects the board, writes the image
+// and samples.yml into the collect folder and rescores the poses at once.
 #pragma once
 
+#include <filesystem>
+#include <functional>
+#include <opencv2/core/mat.hpp>
 #include <optional>
 
 #include "seampilot/core/calibration.h"
@@ -15,8 +21,10 @@
 #include "seampilot/gui/calibration_page.h"
 
 class QChartView;
+class QGroupBox;
 class QLabel;
 class QLineEdit;
+class QListWidget;
 class QTableWidget;
 
 namespace seampilot::gui {
@@ -42,6 +50,25 @@ class HandEyePage : public CalibrationPage {
   [[nodiscard]] const seampilot::PoseDiversity* diversity() const;
   [[nodiscard]] QString diversityText() const;
 
+  // Collecting from the robot. Both sources are called on the GUI thread when "Capture sample"
+  // is pressed: the flange pose now (nullopt: none, e.g. the robot is not connected) and one
+  // camera frame (empty: none). Either source empty: the Collect group is disabled.
+  using PoseSource = std::function<std::optional<seampilot::Isometry3>()>;
+  using FrameSource = std::function<cv::Mat()>;
+  void setSampleSources(PoseSource world_from_flange, FrameSource grab_frame);
+  // The folder the captured images and samples.yml are written to (a samples.yml already there
+  // is continued).
+  void setCollectFolder(const QString& dir);
+  // Grabs a frame and the current W_T_F, detects the board (the Board field, else the
+  // collection's board), writes the image and samples.yml, makes that file the page's samples
+  // file and shows the new diversity score. False with a message, nothing added, when a source
+  // gives nothing, the board is not found or a file cannot be written.
+  bool captureSample();
+  // Drops the last collected sample (and its image file) and rescores.
+  bool removeLastSample();
+  [[nodiscard]] int collectedCount() const { return static_cast<int>(collected_.samples.size()); }
+  [[nodiscard]] QGroupBox* collectGroup() const { return collect_box_; }
+
   bool save(const QString& dir) override;
   [[nodiscard]] bool hasResult() const override { return result_.has_value(); }
   [[nodiscard]] const seampilot::HandEyeResult* result() const { return result_ ? &*result_ : nullptr; }
@@ -54,10 +81,18 @@ class HandEyePage : public CalibrationPage {
   void showDiversity(const seampilot::PoseDiversity& diversity, int samples_with_points, int sample_count);
   void showResult();
   void updateChart();
+  void updateCollectEnabled();
+  void showCollected();
+  Status writeCollected();
 
   std::optional<seampilot::PoseDiversity> diversity_;
   std::optional<seampilot::HandEyeResult> result_;
   seampilot::HandEyeSampleSet solved_samples_;  // absolute image paths, detections filled in
+
+  PoseSource pose_source_;
+  FrameSource frame_source_;
+  seampilot::HandEyeSampleSet collected_;  // image names relative to collect_dir_
+  std::filesystem::path collect_dir_;
 
   QLineEdit* samples_edit_ = nullptr;
   QLineEdit* images_edit_ = nullptr;
@@ -67,6 +102,9 @@ class HandEyePage : public CalibrationPage {
   QTableWidget* methods_ = nullptr;
   QChartView* chart_view_ = nullptr;
   QLabel* summary_ = nullptr;
+  QGroupBox* collect_box_ = nullptr;
+  QLineEdit* collect_edit_ = nullptr;
+  QListWidget* collected_list_ = nullptr;
 };
 
 }  // namespace seampilot::gui
