@@ -9,7 +9,9 @@
 
 #include "seampilot/core/atomic_file.h"
 #include "seampilot/core/euler.h"
+#include "seampilot/core/moved_camera.h"
 #include "seampilot/core/path_io.h"
+#include "seampilot/core/rig_io.h"
 #include "seampilot/core/yaml_io.h"
 
 namespace seampilot {
@@ -324,13 +326,39 @@ void writePoints(cv::FileStorage& storage, const std::string& key, const std::ve
   storage << "]";
 }
 
+// A rigid 4x4 pose, row-major, 16 numbers (17 significant digits: exact round trip).
+void writePose(cv::FileStorage& storage, const std::string& key, const Isometry3& pose) {
+  storage << key << "[:";
+  for (int row = 0; row < 4; ++row) {
+    for (int column = 0; column < 4; ++column) storage << pose.matrix()(row, column);
+  }
+  storage << "]";
+}
+
+Result<Isometry3> readPose(const NodeReader& reader, const cv::FileNode& node, const std::string& key) {
+  auto values = reader.numbers(node, key, 1);
+  if (!values) return values.status();
+  if (values->size() != 16)
+    return reader.error(key, "must hold 16 numbers (a 4x4 pose)", std::to_string(values->size()));
+  Eigen::Matrix4d matrix;
+  for (int row = 0; row < 4; ++row) {
+    for (int column = 0; column < 4; ++column)
+      matrix(row, column) = (*values)[static_cast<std::size_t>(row * 4 + column)];
+  }
+  if (matrix.row(3) != Eigen::RowVector4d(0, 0, 0, 1)) return reader.error(key, "last row must be 0 0 0 1");
+  if (!isRotation(matrix.topLeftCorner<3, 3>(), 1e-6)) return reader.error(key, "rotation is not orthonormal (det +1)");
+  Isometry3 pose = Isometry3::Identity();
+  pose.matrix() = matrix;
+  return pose;
+}
+
 Status writeProjectTo(cv::FileStorage& storage, const std::filesystem::path& file, const Project& project) {
   const std::filesystem::path folder = std::filesystem::absolute(file).parent_path();
   const JobFiles& files = project.files;
   storage << "format"
           << "seampilot-project";
   storage << "version" << kProjectFormatVersion;
-  storage << "capture_mode" << captureModeName(files.mode);
+  storage << "capture_mode" << (project.moved_camera ? "moved_camera" : captureModeName(files.mode));
   storage << "rig" << relativeTo(folder, files.rig);
   storage << "images"
           << "{";
@@ -340,9 +368,14 @@ Status writeProjectTo(cv::FileStorage& storage, const std::filesystem::path& fil
     storage << "left" << relativeTo(folder, files.left) << "right" << relativeTo(folder, files.right);
   }
   storage << "}";
-  if (!files.handeye.empty()) {
-    storage << "handeye" << relativeTo(folder, files.handeye);
-    storage << "flange" << relativeTo(folder, files.flange);
+  if (!files.handeye.empty()) storage << "handeye" << relativeTo(folder, files.handeye);
+  if (!files.flange.empty()) storage << "flange" << relativeTo(folder, files.flange);
+  if (project.moved_camera) {
+    storage << "moved_camera"
+            << "{";
+    writePose(storage, "world_from_flange_first", project.moved_camera->world_from_flange_first);
+    writePose(storage, "world_from_flange_second", project.moved_camera->world_from_flange_second);
+    storage << "}";
   }
   storage << "pipeline"
           << "[";
@@ -421,6 +454,12 @@ Status writeProjectTo(cv::FileStorage& storage, const std::filesystem::path& fil
 
 Status checkWritable(const std::filesystem::path& file, const Project& project) {
   if (project.files.rig.empty()) return Status::error(file.string() + ": the project has no rig; nothing written");
+  if (project.moved_camera && project.files.mode != CaptureMode::kStereo) {
+    return Status::error(file.string() + ": a moved-camera project is a stereo pair; nothing written");
+  }
+  if (project.moved_camera && project.files.handeye.empty()) {
+    return Status::error(file.string() + ": a moved-camera project needs its hand-eye file; nothing written");
+  }
   if (Status status = project.pipeline.validate(); !status) {
     return Status::error(file.string() + ": " + status.message() + "; nothing written");
   }
@@ -458,8 +497,10 @@ Result<Project> readProject(const std::filesystem::path& file) {
   }
   auto mode_text = yaml.readString("capture_mode");
   if (!mode_text) return mode_text.status();
-  auto mode = captureModeFromString(*mode_text);
-  if (!mode) return yaml.error("capture_mode", "use psvs or stereo", *mode_text);
+  // moved_camera: one camera moved by the robot, its two views read as a stereo pair.
+  const bool moved = *mode_text == "moved_camera";
+  auto mode = moved ? Result<CaptureMode>(CaptureMode::kStereo) : captureModeFromString(*mode_text);
+  if (!mode) return yaml.error("capture_mode", "use psvs or stereo (or moved_camera)", *mode_text);
   project.files.mode = *mode;
   auto rig = reader.path(yaml.node("rig"), "rig", true);
   if (!rig) return rig.status();
@@ -483,8 +524,23 @@ Result<Project> readProject(const std::filesystem::path& file) {
   if (!handeye) return handeye.status();
   auto flange = reader.path(yaml.node("flange"), "flange", false);
   if (!flange) return flange.status();
-  if (handeye->empty() != flange->empty()) {
+  if (moved && handeye->empty()) return yaml.error("handeye", "a moved_camera project needs its hand-eye F_T_C");
+  if (!moved && handeye->empty() != flange->empty()) {
     return yaml.error(handeye->empty() ? "handeye" : "flange", "handeye and flange go together");
+  }
+  if (moved) {
+    const cv::FileNode poses = yaml.node("moved_camera");
+    if (poses.empty() || poses.isNone()) return yaml.error("moved_camera", "missing (the two flange poses)");
+    if (!poses.isMap())
+      return yaml.error("moved_camera", "must be a map { world_from_flange_first, world_from_flange_second }");
+    MovedCameraCapture capture;
+    auto first = readPose(reader, poses["world_from_flange_first"], "moved_camera.world_from_flange_first");
+    if (!first) return first.status();
+    auto second = readPose(reader, poses["world_from_flange_second"], "moved_camera.world_from_flange_second");
+    if (!second) return second.status();
+    capture.world_from_flange_first = *first;
+    capture.world_from_flange_second = *second;
+    project.moved_camera = capture;
   }
   project.files.handeye = *handeye;
   project.files.flange = *flange;
@@ -557,6 +613,39 @@ Status writeProject(const std::filesystem::path& file, const Project& project) {
   auto text = projectToYaml(file, project);
   if (!text) return text.status();
   return writeTextFileAtomically(file, *text);
+}
+
+Result<JobRig> movedCameraJobRig(PinholeCamera camera, cv::Size image_size, const Isometry3& flange_from_camera,
+                                 const MovedCameraCapture& capture, double min_baseline_mm) {
+  if (camera.width == 0 && camera.height == 0) {
+    camera.width = image_size.width;
+    camera.height = image_size.height;
+  }
+  auto moved = movedCameraRig(camera, capture.world_from_flange_first, capture.world_from_flange_second,
+                              flange_from_camera, min_baseline_mm);
+  if (!moved) return moved.status();
+  JobRig rig;
+  rig.mode = CaptureMode::kStereo;
+  rig.stereo = moved->rig;
+  rig.flange_from_camera = flange_from_camera;
+  rig.world_from_flange = capture.world_from_flange_first;
+  return rig;
+}
+
+Status loadProjectInputs(const Project& project, SeamJob& job) {
+  if (!project.moved_camera) return job.loadInputs(project.files);
+  const JobFiles& files = project.files;
+  auto stereo = readStereoRig(files.rig);
+  if (!stereo) return stereo.status();
+  auto flange_from_camera = readHandEye(files.handeye);
+  if (!flange_from_camera) return flange_from_camera.status();
+  auto first = readWorkflowImage(files.left, "view 1");
+  if (!first) return first.status();
+  auto second = readWorkflowImage(files.right, "view 2");
+  if (!second) return second.status();
+  auto rig = movedCameraJobRig(stereo->left, first->size(), *flange_from_camera, *project.moved_camera);
+  if (!rig) return Status::error(files.rig.string() + ": " + rig.message());
+  return job.setInputs(*rig, *first, *second, files.rig.string() + " (moved camera)");
 }
 
 std::vector<ProjectSeam> projectSeamsFrom(const SeamSet& seams, const std::map<int, SeamPick>& picks) {

@@ -5,7 +5,6 @@
 #include <QLabel>
 #include <QPushButton>
 #include <QSpinBox>
-#include <QStandardItemModel>
 #include <opencv2/videoio.hpp>
 
 namespace seampilot::gui {
@@ -42,9 +41,10 @@ CaptureSelector::CaptureSelector(QWidget* parent) : QWidget(parent) {
   source_->setItemData(1, tr("A PSVS complex image from a file"), Qt::ToolTipRole);
   source_->setItemData(2, tr("Capture one frame from each of two cameras (device indices)"), Qt::ToolTipRole);
   source_->setItemData(3, tr("Capture a complex image from one PSVS camera"), Qt::ToolTipRole);
-  source_->setItemData(4, tr("Needs the PUMA link: the baseline comes from two flange poses and the hand-eye"),
+  source_->setItemData(4,
+                       tr("Capture view 1, jog the robot, capture view 2: the baseline comes from the two flange "
+                          "poses and the hand-eye F_T_C (System panel)"),
                        Qt::ToolTipRole);
-  if (auto* model = qobject_cast<QStandardItemModel*>(source_->model())) model->item(4)->setEnabled(false);
   source_->setToolTip(tr("Where the images come from"));
   source_->setCurrentIndex(1);
   layout->addWidget(source_);
@@ -86,11 +86,24 @@ int CaptureSelector::secondDevice() const {
   return second_->value();
 }
 
+void CaptureSelector::setMovedViewsCaptured(int views) {
+  moved_views_ = views;
+  refresh();
+}
+
 void CaptureSelector::refresh() {
   const CaptureSource current = source();
-  const bool camera = current == CaptureSource::kTwoCameras || current == CaptureSource::kPsvsCamera;
+  const bool moved = current == CaptureSource::kMovedCamera;
+  const bool camera = moved || current == CaptureSource::kTwoCameras || current == CaptureSource::kPsvsCamera;
   first_->setVisible(camera);
   second_->setVisible(current == CaptureSource::kTwoCameras);
+  if (moved) {
+    const int next = moved_views_ == 1 ? 2 : 1;
+    capture_->setText(tr("Capture view %1").arg(next));
+    capture_->setToolTip(next == 1 ? tr("Grab view 1 at the robot's current flange pose; then jog the robot")
+                                   : tr("Grab view 2 at the robot's current flange pose and make the pair"));
+    return;
+  }
   capture_->setText(camera ? tr("Capture") : tr("Open…"));
   capture_->setToolTip(camera ? tr("Grab a frame from the camera(s) and use it as the input")
                               : tr("Choose the image file(s) to use as the input"));

@@ -1,5 +1,6 @@
 #include "seampilot/gui/image_view.h"
 
+#include <QComboBox>
 #include <QDragEnterEvent>
 #include <QGraphicsEllipseItem>
 #include <QGraphicsPathItem>
@@ -27,6 +28,8 @@ QPen cosmeticPen(const QColor& colour, double width) {
   return pen;
 }
 
+constexpr int kSideGap = 16;  // px between the left and the other view in Both
+
 }  // namespace
 
 ImageView::ImageView(QWidget* parent) : QGraphicsView(parent) {
@@ -46,6 +49,22 @@ ImageView::ImageView(QWidget* parent) : QGraphicsView(parent) {
   rubber_band_ = scene()->addRect(QRectF(), cosmeticPen(Qt::cyan, 1.0));
   rubber_band_->setVisible(false);
   preview_item_ = scene()->addPath(QPainterPath(), cosmeticPen(Qt::cyan, 1.5));
+  other_image_item_ = scene()->addPixmap(QPixmap());
+  other_image_item_->setTransformationMode(Qt::FastTransformation);
+  other_seam_item_ = scene()->addPixmap(QPixmap());
+  other_seam_item_->setZValue(1);
+  side_box_ = new QComboBox(this);
+  side_box_->setObjectName(QStringLiteral("viewSide"));
+  side_box_->addItem(tr("Left"), static_cast<int>(ViewSide::kLeft));
+  side_box_->addItem(tr("Right"), static_cast<int>(ViewSide::kRight));
+  side_box_->addItem(tr("Both"), static_cast<int>(ViewSide::kBoth));
+  side_box_->setToolTip(
+      tr("Show the left (rectified) view, the right one, or both side by side; after Corresponding edges the "
+         "right view shows each seam's matched points. Seams are picked on the left view"));
+  side_box_->setVisible(false);
+  connect(side_box_, &QComboBox::currentIndexChanged, this,
+          [this] { setSide(static_cast<ViewSide>(side_box_->currentData().toInt())); });
+  layoutSides();
   setToolTip(
       tr("The current step's image. Wheel: zoom; middle button: pan; the Edge picker's tool decides what a "
          "click does"));
@@ -55,16 +74,89 @@ void ImageView::setImage(const QImage& image) {
   const bool same_size = image.size() == image_.size();
   image_ = image;
   image_item_->setPixmap(QPixmap::fromImage(image));
-  scene()->setSceneRect(QRectF(QPointF(0, 0), QSizeF(image.size())));
+  layoutSides();
   if (!same_size) fitToWindow();
+}
+
+void ImageView::setOtherImage(const QImage& image) {
+  const bool had = !other_image_.isNull();
+  other_image_ = image;
+  other_image_item_->setPixmap(QPixmap::fromImage(image));
+  side_box_->setVisible(!image.isNull());
+  layoutSides();
+  if (had != !image.isNull() && side_ != ViewSide::kLeft) fitToWindow();
+}
+
+void ImageView::setSide(ViewSide side) {
+  if (side == side_) return;
+  side_ = side;
+  const int index = side_box_->findData(static_cast<int>(side));
+  if (side_box_->currentIndex() != index) side_box_->setCurrentIndex(index);
+  layoutSides();
+  fitToWindow();
+}
+
+bool ImageView::otherImageShown() const {
+  return other_image_item_->isVisible();
+}
+
+bool ImageView::leftImageShown() const {
+  return image_item_->isVisible();
+}
+
+QPointF ImageView::sceneOfOther(const QPointF& pixel) const {
+  return other_image_item_->pos() + pixel;
+}
+
+void ImageView::layoutSides() {
+  // Without another image only the left view exists, whatever the box says.
+  const bool other = !other_image_.isNull() && side_ != ViewSide::kLeft;
+  const bool left = other_image_.isNull() || side_ != ViewSide::kRight;
+  image_item_->setVisible(left);
+  seam_item_->setVisible(left);
+  for (QGraphicsPathItem* item : point_items_) item->setVisible(left);
+  if (!left) highlight_item_->setVisible(false);
+  other_image_item_->setVisible(other);
+  other_seam_item_->setVisible(other);
+  for (QGraphicsPathItem* item : other_point_items_) item->setVisible(other);
+  const QPointF offset(side_ == ViewSide::kBoth ? image_.width() + kSideGap : 0, 0);
+  other_image_item_->setPos(offset);
+  other_seam_item_->setPos(offset);
+  for (QGraphicsPathItem* item : other_point_items_) item->setPos(offset);
+  QRectF rect;
+  if (left) rect = QRectF(QPointF(0, 0), QSizeF(image_.size()));
+  if (other) rect = rect.united(QRectF(offset, QSizeF(other_image_.size())));
+  scene()->setSceneRect(rect);
+}
+
+bool ImageView::onLeftImage(const QPoint& pixel) const {
+  return image_item_->isVisible() && image_.rect().contains(pixel);
+}
+
+void ImageView::resizeEvent(QResizeEvent* event) {
+  QGraphicsView::resizeEvent(event);
+  side_box_->adjustSize();
+  side_box_->move(width() - side_box_->width() - 24, 6);
 }
 
 void ImageView::setSeams(const SeamSet& seams, const std::vector<std::vector<cv::Point>>& other_pixels) {
   const cv::Size size = seams.imageSize();
+  other_pixels_ = other_pixels;
   if (size.width <= 0 || size.height <= 0) {
     seam_item_->setPixmap(QPixmap());
+    other_seam_item_->setPixmap(QPixmap());
     return;
   }
+  // The other view: each seam's matched points in its full colour.
+  QImage other_overlay(size.width, size.height, QImage::Format_ARGB32);
+  other_overlay.fill(Qt::transparent);
+  for (std::size_t i = 0; i < seams.seams().size() && i < other_pixels.size(); ++i) {
+    const QRgb colour = qColourOf(seams.seams()[i].color).rgba();
+    for (const cv::Point& p : other_pixels[i]) {
+      if (p.x >= 0 && p.y >= 0 && p.x < size.width && p.y < size.height) other_overlay.setPixel(p.x, p.y, colour);
+    }
+  }
+  other_seam_item_->setPixmap(QPixmap::fromImage(other_overlay));
   QImage overlay(size.width, size.height, QImage::Format_ARGB32);
   overlay.fill(Qt::transparent);
   for (std::size_t i = 0; i < seams.seams().size(); ++i) {
@@ -100,6 +192,22 @@ void ImageView::setPaths(const std::vector<SeamPath>& paths) {
     item->setZValue(2);
     point_items_.push_back(item);
   }
+  // The other view's points, as on the left: rings in the seam's lighter colour.
+  for (QGraphicsPathItem* item : other_point_items_) {
+    scene()->removeItem(item);
+    delete item;
+  }
+  other_point_items_.clear();
+  for (const SeamPath& path : paths) {
+    QPainterPath circles;
+    for (const PathPoint& point : path.points)
+      circles.addEllipse(QPointF(point.other_pixel.x + 0.5, point.other_pixel.y + 0.5), 1.5, 1.5);
+    const QColor colour = QColor(QString::fromStdString(path.colour)).lighter(170);
+    QGraphicsPathItem* item = scene()->addPath(circles, cosmeticPen(colour, 1.0));
+    item->setZValue(2);
+    other_point_items_.push_back(item);
+  }
+  layoutSides();
   highlight(-1, -1);
 }
 
@@ -108,7 +216,7 @@ void ImageView::highlight(int seam_id, int point_index) {
     if (path.seam_id != seam_id || point_index < 0 || point_index >= static_cast<int>(path.points.size())) continue;
     const cv::Point2d& pixel = path.points[static_cast<std::size_t>(point_index)].reference_pixel;
     highlight_item_->setRect(QRectF(pixel.x + 0.5 - 6, pixel.y + 0.5 - 6, 12, 12));
-    highlight_item_->setVisible(true);
+    highlight_item_->setVisible(image_item_->isVisible());
     centerOn(QPointF(pixel.x, pixel.y));
     return;
   }
@@ -194,6 +302,11 @@ void ImageView::mousePressEvent(QMouseEvent* event) {
     return;
   }
   const QPoint pixel = pixelAt(event->pos());
+  // Showing the other view: picks start on the left image only (it is the reference view).
+  if (!other_image_.isNull() && side_ != ViewSide::kLeft && !onLeftImage(pixel)) {
+    event->accept();
+    return;
+  }
   pressing_ = true;
   press_pixel_ = pixel;
   if (tool_ == PickTool::kPolyline) {

@@ -82,7 +82,7 @@ constexpr int kMaxRecent = 8;
 // project and restoring the recovery file both do this).
 Status rebuildJobFromProject(const Project& loaded, SeamJob& job, const JobProgress& progress) {
   SeamJob fresh;
-  if (Status status = fresh.loadInputs(loaded.files); !status) return status;
+  if (Status status = loadProjectInputs(loaded, fresh); !status) return status;
   fresh.pipeline = loaded.pipeline;
   if (Status status = fresh.runPipeline(progress); !status) return status;
   if (Status status = restoreProjectSeams(loaded.seams, fresh); !status) return status;
@@ -767,6 +767,14 @@ void MainWindow::showCurrentImage() {
   else if (job_.hasInputs())
     shown = job_.inputs().reference_image;
   if (shown.empty()) return;
+  // The other view of a two-camera pair (a PSVS has one image), at the same step.
+  cv::Mat other;
+  if (job_.hasInputs() && !job_.inputs().psvs()) {
+    const auto& others = job_.outputs().other;
+    other = row >= 0 && row < static_cast<int>(others.size()) ? others[static_cast<std::size_t>(row)]
+                                                              : job_.inputs().other_image;
+  }
+  image_view_->setOtherImage(other.empty() ? QImage() : qImageFromMat(other));
   image_view_->setImage(qImageFromMat(shown));
   histogram_->setImage(shown);
 }
@@ -876,6 +884,10 @@ bool MainWindow::openImage(const QString& path) {
         tr("%1: %2 x %3 (no rig: open a project to work on it)").arg(path).arg(prepared->cols).arg(prepared->rows));
     return true;
   }
+  if (moved_capture_) {
+    report(tr("%1: a moved-camera pair is replaced by capturing it again (Capture view 1)").arg(path));
+    return false;
+  }
   Project project = currentProject();
   if (project.files.mode == CaptureMode::kPsvs)
     project.files.complex = fsPath(path);
@@ -945,8 +957,12 @@ bool MainWindow::finishProjectLoad(const Project& project, const QString& file) 
   pipeline_dock_->setPipeline(job_.pipeline);
   pipeline_dock_->setOutputsAvailable(static_cast<int>(job_.outputs().reference.size()));
   pipeline_dock_->selectRow(static_cast<int>(job_.pipeline.steps.size()));
-  capture_->setSource(project.files.mode == CaptureMode::kPsvs ? CaptureSource::kStoredComplex
-                                                               : CaptureSource::kStoredPair);
+  moved_capture_ = project.moved_camera;
+  moved_first_.reset();
+  capture_->setSource(project.moved_camera                       ? CaptureSource::kMovedCamera
+                      : project.files.mode == CaptureMode::kPsvs ? CaptureSource::kStoredComplex
+                                                                 : CaptureSource::kStoredPair);
+  capture_->setMovedViewsCaptured(project.moved_camera ? 2 : 0);
   undo_->clear();
   project_file_ = file;
   if (path_dock_->outputFile().isEmpty() || !file.isEmpty()) {
@@ -958,7 +974,7 @@ bool MainWindow::finishProjectLoad(const Project& project, const QString& file) 
   system_panel_->loadRig(QString::fromStdString(project.files.rig.string()));
   if (!project.files.handeye.empty()) {
     system_panel_->loadHandEye(QString::fromStdString(project.files.handeye.string()));
-    system_panel_->loadFlange(QString::fromStdString(project.files.flange.string()));
+    if (!project.files.flange.empty()) system_panel_->loadFlange(QString::fromStdString(project.files.flange.string()));
   }
   loading_ = false;
   showCurrentImage();
@@ -978,6 +994,7 @@ bool MainWindow::finishProjectLoad(const Project& project, const QString& file) 
 Project MainWindow::currentProject() const {
   Project project;
   project.files = files_;
+  project.moved_camera = moved_capture_;
   project.pipeline = job_.pipeline;
   project.parameters = path_dock_->parameters();
   project.click_radius = edge_picker_->clickRadius();
@@ -1056,6 +1073,8 @@ void MainWindow::refreshRecentMenu() {
 
 void MainWindow::onRigChanged() {
   if (loading_ || !job_.hasInputs() || isBusy()) return;
+  // A moved-camera pair keeps the poses it was captured at (the robot has moved on since).
+  if (moved_capture_) return;
   const auto& handeye = system_panel_->flangeFromCamera();
   const auto& flange = system_panel_->worldFromFlange();
   if (handeye.has_value() == flange.has_value()) {
@@ -1097,7 +1116,7 @@ void MainWindow::onCapture(CaptureSource source) {
     return;
   }
   if (source == CaptureSource::kMovedCamera) {
-    report(tr("One camera moved by the robot needs the PUMA link (not in this version)"));
+    captureMovedView();
     return;
   }
   if (!job_.hasInputs()) {
@@ -1141,6 +1160,132 @@ void MainWindow::onCapture(CaptureSource source) {
         refreshSeams();
         refreshResults();
         setModified(true);
+      });
+}
+
+// ---- one camera moved by the robot ----
+
+int MainWindow::movedViewsCaptured() const {
+  return capture_->movedViewsCaptured();
+}
+
+bool MainWindow::captureMovedView() {
+  const int view = capture_->movedViewsCaptured() == 1 ? 2 : 1;
+  const QString what = tr("Capture view %1 (moved camera)").arg(view);
+  if (isBusy()) {
+    report(tr("%1: busy with %2; wait for it or cancel it").arg(what, work_->what));
+    return false;
+  }
+  if (!robot_panel_->isConnected() || !robot_panel_->currentPose()) {
+    report(tr("%1: connect the robot first (Jog pad): each view's flange pose W_T_F is read back from it").arg(what));
+    return false;
+  }
+  if (robot_panel_->isBusy()) {
+    report(tr("%1: the robot is moving; capture once it has stopped").arg(what));
+    return false;
+  }
+  const auto& stereo = system_panel_->stereoRig();
+  if (!stereo) {
+    report(tr("%1: no camera intrinsics: load a two-camera rig in the System panel (its left camera M1 D1 is "
+              "the camera on the robot)")
+               .arg(what));
+    return false;
+  }
+  const auto& flange_from_camera = system_panel_->flangeFromCamera();
+  if (!flange_from_camera) {
+    report(tr("%1: no hand-eye F_T_C: load handeye.yml in the System panel").arg(what));
+    return false;
+  }
+  const Isometry3 pose = *robot_panel_->currentPose();
+  const FrameSource source =
+      frame_source_ ? frame_source_ : FrameSource([device = capture_->firstDevice()] { return captureFrame(device); });
+  auto grab = [source](cv::Mat& frame) -> Status {
+    auto image = source();
+    if (!image) return image.status();
+    auto prepared = Pipeline::prepareInput(*image);
+    if (!prepared) return prepared.status();
+    frame = *prepared;
+    return Status::ok();
+  };
+  const QString position = tr("flange at x %1 y %2 z %3 mm")
+                               .arg(pose.translation().x(), 0, 'f', 1)
+                               .arg(pose.translation().y(), 0, 'f', 1)
+                               .arg(pose.translation().z(), 0, 'f', 1);
+  if (view == 1) {
+    auto frame = std::make_shared<cv::Mat>();
+    return startWork(
+        what, [grab, frame](SeamJob&, const JobProgress&) { return grab(*frame); },
+        [this, frame, pose, position] {
+          moved_first_ = MovedView{*frame, pose};
+          capture_->setMovedViewsCaptured(1);
+          info(tr("View 1 captured, %1: jog the robot, then capture view 2").arg(position));
+        });
+  }
+  // The rig before grabbing view 2: a pose pair with too small a baseline changes nothing.
+  const MovedCameraCapture capture{moved_first_->world_from_flange, pose};
+  const cv::Mat first = moved_first_->image;
+  auto rig = movedCameraJobRig(stereo->left, first.size(), *flange_from_camera, capture);
+  if (!rig) {
+    report(tr("%1: %2").arg(what, qs(rig.message())));
+    return false;
+  }
+  QString folder = capture_folder_;
+  if (folder.isEmpty()) {
+    folder = project_file_.isEmpty() ? QStandardPaths::writableLocation(QStandardPaths::AppLocalDataLocation)
+                                     : QFileInfo(project_file_).absolutePath();
+    folder = QDir(folder).filePath(QStringLiteral("captures"));
+  }
+  const QString stem = QDir(folder).filePath(
+      QStringLiteral("moved_") + QDateTime::currentDateTime().toString(QStringLiteral("yyyyMMdd-HHmmss-zzz")));
+  JobFiles files;
+  files.mode = CaptureMode::kStereo;
+  files.rig = fsPath(stem + QStringLiteral("_camera"));
+  files.left = fsPath(stem + QStringLiteral("_view1.png"));
+  files.right = fsPath(stem + QStringLiteral("_view2.png"));
+  files.handeye = fsPath(stem + QStringLiteral("_handeye.yml"));
+  const JobRig job_rig = *rig;
+  return startWork(
+      what,
+      [grab, first, job_rig, files](SeamJob& job, const JobProgress& progress) {
+        cv::Mat second;
+        if (Status status = grab(second); !status) return status;
+        SeamJob fresh;
+        if (Status status = fresh.setInputs(job_rig, first, second, "the moved camera"); !status) return status;
+        fresh.pipeline = job.pipeline;
+        if (Status status = fresh.runPipeline(progress); !status) return status;
+        // The pair and what it was taken with, so that the project reproduces it.
+        std::error_code error;
+        std::filesystem::create_directories(files.rig, error);
+        if (error) return Status::error(files.rig.string() + ": " + error.message());
+        if (Status status = writePng(files.left, first); !status) return status;
+        if (Status status = writePng(files.right, second); !status) return status;
+        if (Status status = writeStereoRig(files.rig, *job_rig.stereo); !status) return status;
+        if (Status status = writeHandEye(files.handeye, *job_rig.flange_from_camera); !status) return status;
+        job = std::move(fresh);
+        return Status::ok();
+      },
+      [this, files, capture, position] {
+        files_ = files;
+        has_project_ = true;
+        moved_capture_ = capture;
+        moved_first_.reset();
+        capture_->setMovedViewsCaptured(2);
+        picks_.clear();
+        results_.clear();
+        undo_->clear();
+        if (path_dock_->outputFile().isEmpty()) {
+          const QString documents = QStandardPaths::writableLocation(QStandardPaths::DocumentsLocation);
+          path_dock_->setOutputFile(QDir(documents).filePath(QStringLiteral("SeamPilot/path.txt")));
+        }
+        pipeline_dock_->setOutputsAvailable(static_cast<int>(job_.outputs().reference.size()));
+        pipeline_dock_->selectRow(static_cast<int>(job_.pipeline.steps.size()));
+        showCurrentImage();
+        refreshSeams();
+        refreshResults();
+        setModified(true);
+        info(tr("View 2 captured, %1: baseline %2 mm; pick the seams on the left (view 1)")
+                 .arg(position)
+                 .arg(job_.inputs().rig.stereo->baseline(), 0, 'f', 1));
       });
 }
 

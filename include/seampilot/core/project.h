@@ -13,6 +13,7 @@
 #include "seampilot/core/error.h"
 #include "seampilot/core/pipeline.h"
 #include "seampilot/core/seams.h"
+#include "seampilot/core/transform.h"
 #include "seampilot/core/weld_path.h"
 #include "seampilot/core/workflow.h"
 
@@ -32,8 +33,18 @@ struct ProjectSeam {
   bool operator==(const ProjectSeam& other) const;
 };
 
+// "One camera moved by the robot between two captures": the flange poses read back at the two
+// captures (files.left / files.right are the two views, files.rig a two-camera rig folder whose
+// left camera M1 D1 is the camera, files.handeye its F_T_C). Written as capture_mode
+// "moved_camera" with the poses inline; files.mode stays kStereo (the views are a stereo pair).
+struct MovedCameraCapture {
+  Isometry3 world_from_flange_first = Isometry3::Identity();   // W_T_F1, at view 1
+  Isometry3 world_from_flange_second = Isometry3::Identity();  // W_T_F2, at view 2
+};
+
 struct Project {
   JobFiles files;  // absolute paths once read
+  std::optional<MovedCameraCapture> moved_camera;
   Pipeline pipeline;
   PathParameters parameters;
   int click_radius = 8;
@@ -42,8 +53,19 @@ struct Project {
   std::vector<SeamPath> results;  // as computed (dense_camera_points are not stored)
 };
 
+// The rig of a moved-camera job: `camera` (its size filled from `image_size` when 0x0) moved
+// between W_T_F1 and W_T_F2 (movedCameraRig(), minimum baseline `min_baseline_mm`), F_T_C as
+// the hand-eye and W_T_F1 as the flange pose, so paths come out in the world frame. The error
+// is movedCameraRig()'s (it names the pose, or the baseline and its minimum).
+Result<JobRig> movedCameraJobRig(PinholeCamera camera, cv::Size image_size, const Isometry3& flange_from_camera,
+                                 const MovedCameraCapture& capture, double min_baseline_mm = 1.0);
+// A project's inputs into `job`: SeamJob::loadInputs(), or for a moved-camera project the left
+// camera of files.rig, files.handeye and both views through movedCameraJobRig().
+Status loadProjectInputs(const Project& project, SeamJob& job);
+
 Result<Project> readProject(const std::filesystem::path& file);
-// Refuses (writing nothing) an invalid pipeline or parameters, or an empty rig path.
+// Refuses (writing nothing) an invalid pipeline or parameters, or an empty rig path; a
+// moved-camera project also needs files.mode kStereo and a hand-eye file.
 Status writeProject(const std::filesystem::path& file, const Project& project);
 // The YAML text writeProject() writes, for autosave comparisons.
 Result<std::string> projectToYaml(const std::filesystem::path& file, const Project& project);

@@ -1,7 +1,8 @@
 // Where the images come from (seed 000: "one or two cameras"): a stored stereo pair, a stored
 // PSVS complex image, two cameras, one PSVS camera, or one camera moved by the robot between
-// two captures (that one needs the PUMA link and is disabled until it lands). Cameras are
-// opened through cv::VideoCapture by device index; a missing camera is an error message.
+// two captures (view 1 at one flange pose, jog, view 2 at another: the main window reads the
+// robot's pose back at each capture). Cameras are opened through cv::VideoCapture by device
+// index; a missing camera is an error message.
 #pragma once
 
 #include <QWidget>
@@ -29,6 +30,10 @@ class CaptureSelector : public QWidget {
   void setSource(CaptureSource source);
   [[nodiscard]] int firstDevice() const;
   [[nodiscard]] int secondDevice() const;
+  // Moved camera: how many views of the current pair are captured (0, 1; 2 = a pair is done,
+  // the next capture starts a new one). The button reads "Capture view 1" or "Capture view 2".
+  void setMovedViewsCaptured(int views);
+  [[nodiscard]] int movedViewsCaptured() const { return moved_views_; }
   [[nodiscard]] QComboBox* sourceBox() const { return source_; }
   [[nodiscard]] QPushButton* captureButton() const { return capture_; }
 
@@ -43,6 +48,7 @@ class CaptureSelector : public QWidget {
   QSpinBox* first_ = nullptr;
   QSpinBox* second_ = nullptr;
   QPushButton* capture_ = nullptr;
+  int moved_views_ = 0;
 };
 
 }  // namespace seampilot::gui

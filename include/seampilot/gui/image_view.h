@@ -4,6 +4,10 @@
 // tool) pans. The picking tools turn mouse gestures into image-pixel signals:
 //   seed: a click; area: a dragged rectangle; line: press-drag-release; polyline: clicks, then
 //   a double-click or Enter ends it (Esc cancels); erase: a dragged rectangle.
+// A two-camera rig also has the other (rectified right) view: the Left / Right / Both box in
+// the view's corner shows it alone or beside the left one, with each seam's matched points
+// (after the correspondence) and the path points in that view, to check the match. Picking
+// stays on the left image: a gesture that starts elsewhere does nothing.
 #pragma once
 
 #include <QGraphicsView>
@@ -21,10 +25,12 @@ class QGraphicsPixmapItem;
 class QGraphicsRectItem;
 class QGraphicsPathItem;
 class QGraphicsEllipseItem;
+class QComboBox;
 
 namespace seampilot::gui {
 
 enum class PickTool { kPan, kSeed, kArea, kLine, kPolyline, kErase };
+enum class ViewSide { kLeft, kRight, kBoth };
 
 class ImageView : public QGraphicsView {
   Q_OBJECT
@@ -39,6 +45,18 @@ class ImageView : public QGraphicsView {
   // Seams drawn over the image; `other_pixels[i]` (may be empty) is seam i's corresponding edge.
   void setSeams(const SeamSet& seams, const std::vector<std::vector<cv::Point>>& other_pixels = {});
   void setPaths(const std::vector<SeamPath>& paths);
+  // The other view's image (null: none, as for a PSVS; the Left/Right/Both box is hidden).
+  void setOtherImage(const QImage& image);
+  [[nodiscard]] const QImage& otherImage() const { return other_image_; }
+  void setSide(ViewSide side);
+  [[nodiscard]] ViewSide side() const { return side_; }
+  [[nodiscard]] bool otherImageShown() const;
+  [[nodiscard]] bool leftImageShown() const;
+  // The matched other-view pixels drawn there, per seam in setSeams() order.
+  [[nodiscard]] const std::vector<std::vector<cv::Point>>& otherSeamPixels() const { return other_pixels_; }
+  // Scene position of other-view pixel (x, y)'s top-left corner (shifted right in Both).
+  [[nodiscard]] QPointF sceneOfOther(const QPointF& pixel) const;
+  [[nodiscard]] QComboBox* sideBox() const { return side_box_; }
   // Rings one path point (seam id, index); seam_id < 0 clears.
   void highlight(int seam_id, int point_index);
   [[nodiscard]] std::optional<QPointF> highlightedPixel() const;
@@ -73,6 +91,7 @@ class ImageView : public QGraphicsView {
   void mouseReleaseEvent(QMouseEvent* event) override;
   void mouseDoubleClickEvent(QMouseEvent* event) override;
   void keyPressEvent(QKeyEvent* event) override;
+  void resizeEvent(QResizeEvent* event) override;
   void dragEnterEvent(QDragEnterEvent* event) override;
   void dragMoveEvent(QDragMoveEvent* event) override;
   void dropEvent(QDropEvent* event) override;
@@ -82,11 +101,20 @@ class ImageView : public QGraphicsView {
   void updateRubberBand(const QPoint& current);
   void updatePolylinePreview(const std::optional<QPoint>& cursor);
   void finishPolyline();
+  void layoutSides();
+  [[nodiscard]] bool onLeftImage(const QPoint& pixel) const;
 
   QImage image_;
   QGraphicsPixmapItem* image_item_ = nullptr;
   QGraphicsPixmapItem* seam_item_ = nullptr;
   std::vector<QGraphicsPathItem*> point_items_;  // one per path, in its colour
+  QImage other_image_;
+  QGraphicsPixmapItem* other_image_item_ = nullptr;
+  QGraphicsPixmapItem* other_seam_item_ = nullptr;
+  std::vector<QGraphicsPathItem*> other_point_items_;  // path points in the other view, per path
+  std::vector<std::vector<cv::Point>> other_pixels_;
+  ViewSide side_ = ViewSide::kLeft;
+  QComboBox* side_box_ = nullptr;
   QGraphicsEllipseItem* highlight_item_ = nullptr;
   QGraphicsRectItem* rubber_band_ = nullptr;
   QGraphicsPathItem* preview_item_ = nullptr;

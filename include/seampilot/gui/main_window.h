@@ -80,6 +80,23 @@ class MainWindow : public QMainWindow {
   [[nodiscard]] bool isBusy() const;
   void cancelWork();
 
+  // "One camera moved by the robot between two captures". The frame source runs on a worker
+  // thread; the default grabs camera capture_->firstDevice() (cv::VideoCapture); tests and CI
+  // hand in stored images instead.
+  using FrameSource = std::function<seampilot::Result<cv::Mat>()>;
+  void setFrameSource(FrameSource source) { frame_source_ = std::move(source); }
+  // Where captured views (and the camera and hand-eye they were taken with) are written; empty:
+  // "captures" beside the project file, or in the application's data folder.
+  void setCaptureFolder(const QString& folder) { capture_folder_ = folder; }
+  // Captures the next view at the robot's current flange pose (read back from the Jog pad):
+  // view 1, then (after a jog) view 2, which makes the rig (core movedCameraRig(): the System
+  // panel's two-camera rig gives the camera, its left M1 D1; the hand-eye F_T_C) and runs the
+  // pipeline as for a stored pair. False with a message and nothing changed when the robot is
+  // not connected or moving, the camera or the hand-eye is missing, or the baseline is too small.
+  bool captureMovedView();
+  [[nodiscard]] int movedViewsCaptured() const;
+  [[nodiscard]] const std::optional<seampilot::MovedCameraCapture>& movedCapture() const { return moved_capture_; }
+
   // Seam edits (what the picking tools do), undoable; positions in reference-view pixels.
   bool pickSeed(QPoint pixel);
   bool pickArea(const QRect& area);
@@ -196,6 +213,16 @@ class MainWindow : public QMainWindow {
   bool modified_ = false;
   bool autosaved_ = false;  // the recovery file holds the current state
   bool loading_ = false;    // rig panel updates caused by a project load
+
+  // Moved camera: view 1 waiting for view 2, and the poses of the pair the job holds.
+  struct MovedView {
+    cv::Mat image;
+    seampilot::Isometry3 world_from_flange;
+  };
+  FrameSource frame_source_;
+  QString capture_folder_;
+  std::optional<MovedView> moved_first_;
+  std::optional<seampilot::MovedCameraCapture> moved_capture_;
 
   std::unique_ptr<QFutureWatcher<void>> watcher_;
   std::shared_ptr<WorkState> work_;
