@@ -31,6 +31,7 @@
 #include "seampilot/gui/calibration_dialog.h"
 #include "seampilot/gui/capture_selector.h"
 #include "seampilot/gui/edge_picker_dock.h"
+#include "seampilot/gui/hand_eye_page.h"
 #include "seampilot/gui/histogram_view.h"
 #include "seampilot/gui/image_view.h"
 #include "seampilot/gui/live_pilot_panel.h"
@@ -293,6 +294,19 @@ void MainWindow::connectActions() {
   connect(calibrate, &QAction::triggered, this, [this] {
     auto* dialog = new CalibrationDialog(this);
     dialog->setAttribute(Qt::WA_DeleteOnClose);
+    // Hand-eye samples collected in the dialog: the Jog pad's last pose, the selector's camera.
+    const CaptureSource source = capture_->source();
+    if (source == CaptureSource::kTwoCameras || source == CaptureSource::kPsvsCamera ||
+        source == CaptureSource::kMovedCamera) {
+      dialog->handEyePage()->setSampleSources(
+          [this]() -> std::optional<Isometry3> {
+            return robot_panel_->isConnected() ? robot_panel_->currentPose() : std::nullopt;
+          },
+          [this]() -> cv::Mat {
+            auto frame = captureFrame(capture_->firstDevice());
+            return frame ? *frame : cv::Mat();
+          });
+    }
     dialog->show();
   });
 

@@ -5,6 +5,7 @@
 // written).
 #include <gtest/gtest.h>
 
+#include <QAction>
 #include <QBarSeries>
 #include <QBarSet>
 #include <QChart>
@@ -30,9 +31,12 @@
 #include "seampilot/core/rig_io.h"
 #include "seampilot/core/scene_synth.h"
 #include "seampilot/gui/calibration_dialog.h"
+#include "seampilot/gui/capture_selector.h"
 #include "seampilot/gui/dlt_page.h"
 #include "seampilot/gui/hand_eye_page.h"
+#include "seampilot/gui/main_window.h"
 #include "seampilot/gui/psvs_page.h"
+#include "seampilot/gui/robot_panel.h"
 #include "test_support.h"
 
 namespace seampilot::gui {
@@ -403,6 +407,40 @@ TEST(CalibrationPages, HandEyeCollectsSamplesFromTheRobotScoresThemAtOnceAndSolv
   auto written = readHandEye(out / "handeye.yml");
   ASSERT_TRUE(written) << written.message();
   EXPECT_MATRIX_NEAR(written->matrix(), solved.matrix(), 1e-9);
+}
+
+// The main window hands the dialog the Jog pad's pose and the capture selector's camera: a
+// camera source enables Collect (robot not connected: a capture is refused, saying so); a
+// stored source leaves it disabled.
+class CalibrationFromMainWindow : public test::GuiTest {};
+
+TEST_F(CalibrationFromMainWindow, TheHandEyeCollectGroupFollowsTheCaptureSource) {
+  auto window = makeWindow();
+  QAction* calibrate = window->findChild<QAction*>(QStringLiteral("actionCalibrate"));
+  ASSERT_NE(calibrate, nullptr);
+  window->captureSelector()->setSource(CaptureSource::kStoredPair);
+  calibrate->trigger();
+  QApplication::processEvents();
+  auto dialogs = window->findChildren<CalibrationDialog*>();
+  ASSERT_EQ(dialogs.size(), 1);
+  EXPECT_FALSE(dialogs.front()->handEyePage()->collectGroup()->isEnabled());
+  delete dialogs.front();
+
+  window->captureSelector()->setSource(CaptureSource::kTwoCameras);
+  calibrate->trigger();
+  QApplication::processEvents();
+  dialogs = window->findChildren<CalibrationDialog*>();
+  ASSERT_EQ(dialogs.size(), 1);
+  HandEyePage& page = *dialogs.front()->handEyePage();
+  EXPECT_TRUE(page.collectGroup()->isEnabled());
+  ASSERT_FALSE(window->robotPanel()->isConnected());
+  page.setCollectFolder(qPath(tempDir() / "collected"));
+  page.setBoard(QStringLiteral("chessboard:9x6:25"));
+  EXPECT_FALSE(page.captureSample());
+  EXPECT_TRUE(page.lastMessage().contains(QStringLiteral("no robot pose"))) << page.lastMessage().toStdString();
+  EXPECT_EQ(page.collectedCount(), 0);
+  EXPECT_FALSE(fs::exists(tempDir() / "collected" / "samples.yml"));
+  delete dialogs.front();
 }
 
 // ---- DLT rig ----
