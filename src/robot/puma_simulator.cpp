@@ -28,6 +28,10 @@ Status SimulatorOptions::check() const {
   if (missed_override) {
     if (Status m = missed_override->check(); !m) return m;
   }
+  if (tick_lead < Duration::zero() || tick_lead >= cycle_period) {
+    return Status::error(concat("simulator: tick lead ", toSeconds(tick_lead) * 1e3,
+                                " ms must be in [0, the cycle period ", toSeconds(cycle_period) * 1e3, " ms)"));
+  }
   if (host_watchdog_cycles < 1) return Status::error("simulator: host watchdog cycles must be >= 1");
   if (!(max_step > 0 && max_rotation_step > 0 && max_joint_step > 0)) {
     return Status::error("simulator: step limits must be positive");
@@ -105,10 +109,12 @@ void PumaSimulator::run(const std::atomic<bool>& stop, TimePoint until) {
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
       continue;
     }
-    // Sleep on the line until bytes arrive or the next cycle is due.
+    // Sleep on the line until bytes arrive or the next cycle is due (tick_lead before it: the
+    // last stretch is waited out without sleeping, so the tick is on time).
     Duration wait = std::min<Duration>(std::chrono::milliseconds(5), std::max(Duration::zero(), until - clock_.now()));
     if (state_ == ControllerState::kAltering) {
-      wait = std::min(wait, std::max(Duration::zero(), next_tick_ - clock_.now()));
+      const Duration lead = clock_.isRealTime() ? options_.tick_lead : Duration::zero();
+      wait = std::min(wait, std::max(Duration::zero(), next_tick_ - lead - clock_.now()));
     }
     if (auto timer = link_.nextTimer()) wait = std::min(wait, std::max(Duration::zero(), *timer - clock_.now()));
     std::uint8_t buffer[1024];

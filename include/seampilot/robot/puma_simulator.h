@@ -43,6 +43,10 @@ struct SimulatorOptions {
   std::uint64_t seed = 1;
   ddcmp::LinkOptions link = alterLinkOptions();
   std::filesystem::path trajectory_log;  // written at the end of every ALTER and by writeTrajectoryLog()
+  // A hardware controller's cycle is timer-exact; a thread's wake-up is not (up to ms on a VM
+  // whose idle CPUs halt). On a real-time clock run() wakes this long before a tick and waits
+  // out the rest on the clock, reading the line meanwhile. Zero: sleep to the tick itself.
+  Duration tick_lead = std::chrono::microseconds(1500);
 
   [[nodiscard]] Status check() const;
 };
