@@ -516,14 +516,9 @@ void CalibrationDialog::buildUi() {
   coverage_layout->addWidget(coverage_, 1);
   coverage_layout->addWidget(coverage_text_);
   right_layout->addWidget(coverage_box, 1);
-  auto* chart = new QChart();
-  chart->setTitle(tr("Reprojection error per view"));
-  chart->legend()->hide();
-  chart->setMargins(QMargins(2, 2, 2, 2));
-  chart_view_ = new QChartView(chart, right_column);
-  chart_view_->setObjectName(QStringLiteral("errorChart"));
-  chart_view_->setRenderHint(QPainter::Antialiasing);
-  chart_view_->setMinimumSize(320, 220);
+  chart_view_ =
+      makeResultChart(tr("Reprojection error per view"), QStringLiteral("errorChart"), right_column, QSize(320, 220));
+  chart_view_->chart()->legend()->hide();
   right_layout->addWidget(chart_view_, 1);
   splitter->addWidget(views_box);
   splitter->addWidget(overlay_box);

@@ -1,5 +1,7 @@
 #include "seampilot/gui/calibration_page.h"
 
+#include <QChart>
+#include <QChartView>
 #include <QDir>
 #include <QElapsedTimer>
 #include <QEventLoop>
@@ -10,6 +12,7 @@
 #include <QGroupBox>
 #include <QHBoxLayout>
 #include <QLabel>
+#include <QLineEdit>
 #include <QPainter>
 #include <QPlainTextEdit>
 #include <QProgressBar>
@@ -79,6 +82,33 @@ QStringList expandImagePatterns(const QStringList& entries, const QString& what,
     for (const QString& match : matches) files << dir.filePath(match);
   }
   return files;
+}
+
+QLineEdit* addFileRow(QGridLayout* form, int row, const QString& label, const QString& tip, const QString& filter,
+                      int edit_columns) {
+  QWidget* owner = form->parentWidget();
+  auto* edit = new QLineEdit(owner);
+  edit->setToolTip(tip);
+  auto* browse = new QPushButton(QObject::tr("Choose…"), owner);
+  QObject::connect(browse, &QPushButton::clicked, edit, [edit, filter] {
+    const QString file = QFileDialog::getOpenFileName(edit->window(), QObject::tr("Choose a file"), QString(), filter);
+    if (!file.isEmpty()) edit->setText(file);
+  });
+  form->addWidget(new QLabel(label, owner), row, 0);
+  form->addWidget(edit, row, 1, 1, edit_columns);
+  form->addWidget(browse, row, 1 + edit_columns);
+  return edit;
+}
+
+QChartView* makeResultChart(const QString& title, const QString& object_name, QWidget* parent, QSize minimum) {
+  auto* chart = new QChart();
+  chart->setTitle(title);
+  chart->setMargins(QMargins(2, 2, 2, 2));
+  auto* view = new QChartView(chart, parent);
+  view->setObjectName(object_name);
+  view->setRenderHint(QPainter::Antialiasing);
+  view->setMinimumSize(minimum);
+  return view;
 }
 
 PictureView::PictureView(const QString& placeholder, QWidget* parent) : QWidget(parent), placeholder_(placeholder) {}

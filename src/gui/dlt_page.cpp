@@ -151,27 +151,14 @@ DltPage::DltPage(QWidget* parent) : CalibrationPage(parent) {
   layout->setContentsMargins(0, 0, 0, 0);
   auto* inputs = new QGroupBox(tr("Rig layout and images"), this);
   auto* form = new QGridLayout(inputs);
-  auto add_file = [this, inputs, form](int row, const QString& label, QLineEdit*& edit, const QString& tip,
-                                       const QString& filter) {
-    edit = new QLineEdit(inputs);
-    edit->setToolTip(tip);
-    auto* browse = new QPushButton(tr("Choose…"), inputs);
-    QLineEdit* target = edit;
-    connect(browse, &QPushButton::clicked, this, [this, target, filter] {
-      const QString file = QFileDialog::getOpenFileName(this, tr("Choose a file"), QString(), filter);
-      if (!file.isEmpty()) target->setText(file);
-    });
-    form->addWidget(new QLabel(label, inputs), row, 0);
-    form->addWidget(edit, row, 1, 1, 4);
-    form->addWidget(browse, row, 5);
-  };
   const QString images = tr("Images (*.png *.jpg *.jpeg *.bmp *.tif *.tiff);;All files (*)");
-  add_file(0, tr("Rig layout"), layout_edit_,
-           tr("dlt_rig.yml: target_count, targets (Nx3 mm), target_diameters_mm, left_guess_px / right_guess_px "
-              "(approximate pixels that number the detections)"),
-           tr("Layout (*.yml *.yaml);;All files (*)"));
-  add_file(1, tr("Left image"), left_edit_, tr("the left camera's image of the rig"), images);
-  add_file(2, tr("Right image"), right_edit_, tr("the right camera's image of the rig"), images);
+  layout_edit_ =
+      addFileRow(form, 0, tr("Rig layout"),
+                 tr("dlt_rig.yml: target_count, targets (Nx3 mm), target_diameters_mm, left_guess_px / right_guess_px "
+                    "(approximate pixels that number the detections)"),
+                 tr("Layout (*.yml *.yaml);;All files (*)"), 4);
+  left_edit_ = addFileRow(form, 1, tr("Left image"), tr("the left camera's image of the rig"), images, 4);
+  right_edit_ = addFileRow(form, 2, tr("Right image"), tr("the right camera's image of the rig"), images, 4);
   radius_ = new QDoubleSpinBox(inputs);
   radius_->setRange(1.0, 100.0);
   radius_->setDecimals(1);
@@ -209,13 +196,7 @@ DltPage::DltPage(QWidget* parent) : CalibrationPage(parent) {
   rms_label_->setFont(bold);
   rms_label_->setTextInteractionFlags(Qt::TextSelectableByMouse);
   overlay_layout->addWidget(rms_label_);
-  auto* chart = new QChart();
-  chart->setTitle(tr("3D error against distance"));
-  chart->setMargins(QMargins(2, 2, 2, 2));
-  chart_view_ = new QChartView(chart, splitter);
-  chart_view_->setObjectName(QStringLiteral("dltAccuracyChart"));
-  chart_view_->setRenderHint(QPainter::Antialiasing);
-  chart_view_->setMinimumSize(360, 240);
+  chart_view_ = makeResultChart(tr("3D error against distance"), QStringLiteral("dltAccuracyChart"), splitter);
   splitter->addWidget(overlay_box);
   splitter->addWidget(chart_view_);
   splitter->setSizes({700, 500});

@@ -179,25 +179,12 @@ HandEyePage::HandEyePage(QWidget* parent) : CalibrationPage(parent) {
 
   auto* inputs = new QGroupBox(tr("Samples, camera and board"), this);
   auto* form = new QGridLayout(inputs);
-  auto add_file = [this, inputs, form](int row, const QString& label, QLineEdit*& edit, const QString& tip,
-                                       const QString& filter) {
-    edit = new QLineEdit(inputs);
-    edit->setToolTip(tip);
-    auto* browse = new QPushButton(tr("Choose…"), inputs);
-    QLineEdit* target = edit;
-    connect(browse, &QPushButton::clicked, this, [this, target, filter] {
-      const QString file = QFileDialog::getOpenFileName(this, tr("Choose a file"), QString(), filter);
-      if (!file.isEmpty()) target->setText(file);
-    });
-    form->addWidget(new QLabel(label, inputs), row, 0);
-    form->addWidget(edit, row, 1);
-    form->addWidget(browse, row, 2);
-  };
-  add_file(0, tr("Samples / poses"), samples_edit_,
-           tr("samples.yml as seampilot-cli calibrate handeye --poses takes it: board, sample_count, "
-              "sample_i_image, sample_i_world_from_flange (4x4 mm), optional sample_i_image_points. A saved "
-              "samples/samples.yml re-solves without the robot."),
-           tr("Samples (*.yml *.yaml *.xml);;All files (*)"));
+  samples_edit_ =
+      addFileRow(form, 0, tr("Samples / poses"),
+                 tr("samples.yml as seampilot-cli calibrate handeye --poses takes it: board, sample_count, "
+                    "sample_i_image, sample_i_world_from_flange (4x4 mm), optional sample_i_image_points. A saved "
+                    "samples/samples.yml re-solves without the robot."),
+                 tr("Samples (*.yml *.yaml *.xml);;All files (*)"));
   images_edit_ = new QLineEdit(inputs);
   images_edit_->setPlaceholderText(tr("optional: images for the samples in order (files or patterns, ';')"));
   images_edit_->setToolTip(
@@ -205,8 +192,9 @@ HandEyePage::HandEyePage(QWidget* parent) : CalibrationPage(parent) {
          "named in the samples file, relative to it."));
   form->addWidget(new QLabel(tr("Target images"), inputs), 1, 0);
   form->addWidget(images_edit_, 1, 1, 1, 2);
-  add_file(2, tr("Camera"), camera_edit_, tr("camera file: OpenCV sample YAML (camera.yml) or ROS camera_info"),
-           tr("Camera (*.yml *.yaml);;All files (*)"));
+  camera_edit_ =
+      addFileRow(form, 2, tr("Camera"), tr("camera file: OpenCV sample YAML (camera.yml) or ROS camera_info"),
+                 tr("Camera (*.yml *.yaml);;All files (*)"));
   board_edit_ = new QLineEdit(inputs);
   board_edit_->setPlaceholderText(tr("empty: the samples file's board (e.g. chessboard:9x6:25)"));
   form->addWidget(new QLabel(tr("Board"), inputs), 3, 0);
@@ -280,13 +268,7 @@ HandEyePage::HandEyePage(QWidget* parent) : CalibrationPage(parent) {
   summary_->setFont(bold);
   methods_layout->addWidget(methods_, 1);
   methods_layout->addWidget(summary_);
-  auto* chart = new QChart();
-  chart->setTitle(tr("Residual per pose (refined)"));
-  chart->setMargins(QMargins(2, 2, 2, 2));
-  chart_view_ = new QChartView(chart, splitter);
-  chart_view_->setObjectName(QStringLiteral("handEyeResidualChart"));
-  chart_view_->setRenderHint(QPainter::Antialiasing);
-  chart_view_->setMinimumSize(360, 240);
+  chart_view_ = makeResultChart(tr("Residual per pose (refined)"), QStringLiteral("handEyeResidualChart"), splitter);
   splitter->addWidget(methods_box);
   splitter->addWidget(chart_view_);
   splitter->setSizes({700, 500});

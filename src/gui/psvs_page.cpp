@@ -191,13 +191,7 @@ PsvsPage::PsvsPage(QWidget* parent) : CalibrationPage(parent) {
   summary_->setTextInteractionFlags(Qt::TextSelectableByMouse);
   parameters_layout->addWidget(parameters_, 1);
   parameters_layout->addWidget(summary_);
-  auto* chart = new QChart();
-  chart->setTitle(tr("Residual per pose"));
-  chart->setMargins(QMargins(2, 2, 2, 2));
-  chart_view_ = new QChartView(chart, splitter);
-  chart_view_->setObjectName(QStringLiteral("psvsResidualChart"));
-  chart_view_->setRenderHint(QPainter::Antialiasing);
-  chart_view_->setMinimumSize(360, 240);
+  chart_view_ = makeResultChart(tr("Residual per pose"), QStringLiteral("psvsResidualChart"), splitter);
   splitter->addWidget(parameters_box);
   splitter->addWidget(chart_view_);
   splitter->setSizes({600, 600});

@@ -17,8 +17,11 @@
 
 #include "seampilot/core/error.h"
 
+class QChartView;
+class QGridLayout;
 class QGroupBox;
 class QLabel;
+class QLineEdit;
 class QPlainTextEdit;
 class QProgressBar;
 class QPushButton;
@@ -44,6 +47,15 @@ QStringList splitFileList(const QString& text);
 QStringList expandImagePatterns(const QStringList& entries, const QString& what, QString& error);
 
 // A QImage scaled to fit, keeping its aspect ratio.
+// A file row of an input form: label, line edit spanning `edit_columns` columns (with `tip`),
+// and "Choose…" opening a file dialog with `filter`. The form's widget parents them all.
+QLineEdit* addFileRow(QGridLayout* form, int row, const QString& label, const QString& tip, const QString& filter,
+                      int edit_columns = 1);
+
+// A results chart: titled, thin margins, antialiased, at least `minimum` pixels.
+QChartView* makeResultChart(const QString& title, const QString& object_name, QWidget* parent,
+                            QSize minimum = QSize(360, 240));
+
 class PictureView : public QWidget {
  public:
   explicit PictureView(const QString& placeholder, QWidget* parent = nullptr);
