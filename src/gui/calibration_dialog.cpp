@@ -974,11 +974,7 @@ void CalibrationDialog::showView(int row) {
 
 void CalibrationDialog::updateChart() {
   QChart* chart = chart_view_->chart();
-  chart->removeAllSeries();
-  for (QAbstractAxis* axis : chart->axes()) {
-    chart->removeAxis(axis);
-    delete axis;
-  }
+  clearChart(chart);
   const QStringList used = usedViewNames();
   if (used.isEmpty()) {
     chart->setTitle(tr("Reprojection error per view"));

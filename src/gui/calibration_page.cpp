@@ -1,5 +1,6 @@
 #include "seampilot/gui/calibration_page.h"
 
+#include <QAbstractAxis>
 #include <QChart>
 #include <QChartView>
 #include <QDir>
@@ -109,6 +110,14 @@ QChartView* makeResultChart(const QString& title, const QString& object_name, QW
   view->setRenderHint(QPainter::Antialiasing);
   view->setMinimumSize(minimum);
   return view;
+}
+
+void clearChart(QChart* chart) {
+  chart->removeAllSeries();
+  for (QAbstractAxis* axis : chart->axes()) {
+    chart->removeAxis(axis);
+    delete axis;
+  }
 }
 
 PictureView::PictureView(const QString& placeholder, QWidget* parent) : QWidget(parent), placeholder_(placeholder) {}

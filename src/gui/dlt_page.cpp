@@ -362,11 +362,7 @@ void DltPage::showResult() {
 
 void DltPage::updateChart() {
   QChart* chart = chart_view_->chart();
-  chart->removeAllSeries();
-  for (QAbstractAxis* axis : chart->axes()) {
-    chart->removeAxis(axis);
-    delete axis;
-  }
+  clearChart(chart);
   if (!calibration_ || calibration_->bins.empty()) return;
   const DltRigCalibration& c = *calibration_;
   auto* predicted = new QLineSeries();

@@ -730,11 +730,7 @@ void HandEyePage::showResult() {
 
 void HandEyePage::updateChart() {
   QChart* chart = chart_view_->chart();
-  chart->removeAllSeries();
-  for (QAbstractAxis* axis : chart->axes()) {
-    chart->removeAxis(axis);
-    delete axis;
-  }
+  clearChart(chart);
   if (!result_ || result_->per_pose.empty()) return;
   auto* translation = new QBarSet(tr("translation mm"));
   translation->setColor(QColor(60, 110, 190));

@@ -349,11 +349,7 @@ void PsvsPage::showResult() {
 
 void PsvsPage::updateChart() {
   QChart* chart = chart_view_->chart();
-  chart->removeAllSeries();
-  for (QAbstractAxis* axis : chart->axes()) {
-    chart->removeAxis(axis);
-    delete axis;
-  }
+  clearChart(chart);
   if (!calibration_ || calibration_->poses.empty()) return;
   auto* b = new QBarSet(tr("b equation"));
   auto* l = new QBarSet(tr("l equation"));

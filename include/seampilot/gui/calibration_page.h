@@ -17,6 +17,7 @@
 
 #include "seampilot/core/error.h"
 
+class QChart;
 class QChartView;
 class QGridLayout;
 class QGroupBox;
@@ -55,6 +56,9 @@ QLineEdit* addFileRow(QGridLayout* form, int row, const QString& label, const QS
 // A results chart: titled, thin margins, antialiased, at least `minimum` pixels.
 QChartView* makeResultChart(const QString& title, const QString& object_name, QWidget* parent,
                             QSize minimum = QSize(360, 240));
+
+// Removes a chart's series and axes before it is drawn again.
+void clearChart(QChart* chart);
 
 class PictureView : public QWidget {
  public:
