@@ -1124,6 +1124,16 @@ void MainWindow::onRigChanged() {
   setModified(true);
 }
 
+QString MainWindow::captureStem(const QString& prefix) const {
+  QString folder = capture_folder_;
+  if (folder.isEmpty()) {
+    folder = project_file_.isEmpty() ? QStandardPaths::writableLocation(QStandardPaths::AppLocalDataLocation)
+                                     : QFileInfo(project_file_).absolutePath();
+    folder = QDir(folder).filePath(QStringLiteral("captures"));
+  }
+  return QDir(folder).filePath(prefix + QDateTime::currentDateTime().toString(QStringLiteral("yyyyMMdd-HHmmss-zzz")));
+}
+
 void MainWindow::onCapture(CaptureSource source) {
   if (source == CaptureSource::kStoredComplex || source == CaptureSource::kStoredPair) {
     ui_->actionOpenImage->trigger();
@@ -1145,14 +1155,26 @@ void MainWindow::onCapture(CaptureSource source) {
   }
   const int first = capture_->firstDevice(), second = capture_->secondDevice();
   const JobRig rig = job_.inputs().rig;
+  const FrameSource grab_first = frame_source_ ? frame_source_ : FrameSource([first] { return captureFrame(first); });
+  const FrameSource grab_second =
+      frame_source_ ? frame_source_ : FrameSource([second] { return captureFrame(second); });
+  // The frames are kept beside the project, so that saving it reproduces this session.
+  const QString stem = captureStem(two ? QStringLiteral("cameras_") : QStringLiteral("psvs_"));
+  JobFiles files = files_;
+  if (two) {
+    files.left = fsPath(stem + QStringLiteral("_left.png"));
+    files.right = fsPath(stem + QStringLiteral("_right.png"));
+  } else {
+    files.complex = fsPath(stem + QStringLiteral("_complex.png"));
+  }
   startWork(
       two ? tr("Capture cameras %1 and %2").arg(first).arg(second) : tr("Capture camera %1").arg(first),
-      [rig, two, first, second](SeamJob& job, const JobProgress& progress) {
-        auto reference = captureFrame(first);
+      [rig, two, grab_first, grab_second, files](SeamJob& job, const JobProgress& progress) {
+        auto reference = grab_first();
         if (!reference) return reference.status();
         cv::Mat other;
         if (two) {
-          auto frame = captureFrame(second);
+          auto frame = grab_second();
           if (!frame) return frame.status();
           other = *frame;
         }
@@ -1162,10 +1184,19 @@ void MainWindow::onCapture(CaptureSource source) {
         if (Status status = fresh.setInputs(rig, *prepared, other, "the rig"); !status) return status;
         fresh.pipeline = job.pipeline;
         if (Status status = fresh.runPipeline(progress); !status) return status;
+        const std::filesystem::path& reference_file = two ? files.left : files.complex;
+        std::error_code error;
+        std::filesystem::create_directories(reference_file.parent_path(), error);
+        if (error) return Status::error(reference_file.parent_path().string() + ": " + error.message());
+        if (Status status = writePng(reference_file, *reference); !status) return status;
+        if (two) {
+          if (Status status = writePng(files.right, other); !status) return status;
+        }
         job = std::move(fresh);
         return Status::ok();
       },
-      [this] {
+      [this, files] {
+        files_ = files;
         picks_.clear();
         results_.clear();
         undo_->clear();
@@ -1243,14 +1274,7 @@ bool MainWindow::captureMovedView() {
     report(tr("%1: %2").arg(what, qs(rig.message())));
     return false;
   }
-  QString folder = capture_folder_;
-  if (folder.isEmpty()) {
-    folder = project_file_.isEmpty() ? QStandardPaths::writableLocation(QStandardPaths::AppLocalDataLocation)
-                                     : QFileInfo(project_file_).absolutePath();
-    folder = QDir(folder).filePath(QStringLiteral("captures"));
-  }
-  const QString stem = QDir(folder).filePath(
-      QStringLiteral("moved_") + QDateTime::currentDateTime().toString(QStringLiteral("yyyyMMdd-HHmmss-zzz")));
+  const QString stem = captureStem(QStringLiteral("moved_"));
   JobFiles files;
   files.mode = CaptureMode::kStereo;
   files.rig = fsPath(stem + QStringLiteral("_camera"));

@@ -6,13 +6,17 @@
 // screenshot into SEAMPILOT_SCREENSHOT_DIR when set.
 #include <QComboBox>
 #include <QDir>
+#include <QPushButton>
 #include <QTableWidget>
+#include <QTest>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 
 #include "gui_test_support.h"
 #include "seampilot/core/project.h"
 #include "seampilot/core/rig_io.h"
 #include "seampilot/core/scene_synth.h"
+#include "seampilot/gui/capture_selector.h"
 #include "seampilot/gui/image_view.h"
 #include "seampilot/gui/path_dock.h"
 #include "seampilot/gui/qt_utils.h"
@@ -223,6 +227,44 @@ TEST_F(StereoViews, SavedAndReopenedStereoProjectGivesIdenticalPaths) {
   const auto again = seampilot::test::tempDir() / "again.seampilot";
   ASSERT_TRUE(reopened->saveProject(qPath(again)));
   EXPECT_EQ(readText(again), readText(file));
+}
+
+// Two cameras: the captured frames are written beside the project and the project points at
+// them, so that saving and reopening reproduces the captured session, not the files opened before.
+TEST_F(StereoViews, CapturedFramesAreKeptAndTheSavedProjectReopensThem) {
+  auto window = openStereo();
+  const auto stereo = samplesDir() / "stereo";
+  cv::Mat left = cv::imread((stereo / "left.png").string(), cv::IMREAD_UNCHANGED);
+  cv::Mat right = cv::imread((stereo / "right.png").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(left.empty());
+  // Frames unlike the opened files: the scene a little darker.
+  left = left * 0.8;
+  right = right * 0.8;
+  int grabs = 0;
+  window->setFrameSource([&]() -> Result<cv::Mat> { return (grabs++ % 2 == 0 ? left : right).clone(); });
+  const auto captures = seampilot::test::tempDir() / "captures";
+  window->setCaptureFolder(qPath(captures));
+  const cv::Mat before = window->job().inputs().reference_image.clone();
+  window->captureSelector()->setSource(CaptureSource::kTwoCameras);
+  QTest::mouseClick(window->captureSelector()->captureButton(), Qt::LeftButton);
+  ASSERT_TRUE(test::waitIdle(*window));
+  ASSERT_TRUE(window->job().pipelineComplete()) << window->lastError().toStdString();
+  EXPECT_EQ(grabs, 2);
+  const cv::Mat captured = window->job().inputs().reference_image.clone();
+  EXPECT_GT(cv::norm(captured, before, cv::NORM_INF), 0.0);
+
+  const auto saved = seampilot::test::tempDir() / "captured.seampilot";
+  ASSERT_TRUE(window->saveProject(qPath(saved))) << window->lastError().toStdString();
+  const Project project = readProject(saved).value();
+  EXPECT_EQ(project.files.left.parent_path(), captures);
+  EXPECT_EQ(project.files.right.parent_path(), captures);
+  EXPECT_EQ(cv::norm(cv::imread(project.files.left.string(), cv::IMREAD_UNCHANGED), left, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(cv::imread(project.files.right.string(), cv::IMREAD_UNCHANGED), right, cv::NORM_INF), 0.0);
+
+  auto reopened = makeWindow();
+  ASSERT_TRUE(reopened->openProject(qPath(saved)));
+  ASSERT_TRUE(test::waitIdle(*reopened));
+  EXPECT_EQ(cv::norm(reopened->job().inputs().reference_image, captured, cv::NORM_INF), 0.0);
 }
 
 }  // namespace

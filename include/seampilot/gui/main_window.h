@@ -80,9 +80,9 @@ class MainWindow : public QMainWindow {
   [[nodiscard]] bool isBusy() const;
   void cancelWork();
 
-  // "One camera moved by the robot between two captures". The frame source runs on a worker
-  // thread; the default grabs camera capture_->firstDevice() (cv::VideoCapture); tests and CI
-  // hand in stored images instead.
+  // Captures ("two cameras", "one PSVS camera", "one camera moved by the robot"). The frame
+  // source runs on a worker thread; the default grabs the selector's cameras (cv::VideoCapture);
+  // tests and CI hand in stored images instead (two cameras: called for the left, then the right).
   using FrameSource = std::function<seampilot::Result<cv::Mat>()>;
   void setFrameSource(FrameSource source) { frame_source_ = std::move(source); }
   // Where captured views (and the camera and hand-eye they were taken with) are written; empty:
@@ -219,6 +219,9 @@ class MainWindow : public QMainWindow {
     cv::Mat image;
     seampilot::Isometry3 world_from_flange;
   };
+  // Where a capture's frames are written: the capture folder (or `captures` beside the
+  // project, or the app data folder) and a time stamp after `prefix`.
+  [[nodiscard]] QString captureStem(const QString& prefix) const;
   FrameSource frame_source_;
   QString capture_folder_;
   std::optional<MovedView> moved_first_;
