@@ -6,6 +6,7 @@
 #include <QBarSet>
 #include <QChart>
 #include <QChartView>
+#include <QEventLoop>
 #include <QFileDialog>
 #include <QFileInfo>
 #include <QFont>
@@ -16,11 +17,13 @@
 #include <QLineEdit>
 #include <QLineSeries>
 #include <QListWidget>
+#include <QPointer>
 #include <QPushButton>
 #include <QSplitter>
 #include <QTableWidget>
 #include <QVBoxLayout>
 #include <QValueAxis>
+#include <QtConcurrent>
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
@@ -417,7 +420,25 @@ bool HandEyePage::captureSample() {
     report(tr("no robot pose: connect the robot and wait for its pose (Jog pad)"), true);
     return false;
   }
-  const cv::Mat frame = frame_source_();
+  // A camera may take a while (opening it, a frame period): it is read on a worker thread
+  // while this thread keeps serving events; a second capture meanwhile is refused.
+  if (grabbing_) {
+    report(tr("a capture is already running"), true);
+    return false;
+  }
+  cv::Mat frame;
+  {
+    grabbing_ = true;
+    const QPointer<HandEyePage> alive(this);
+    QFutureWatcher<cv::Mat> watcher;
+    QEventLoop loop;
+    connect(&watcher, &QFutureWatcher<cv::Mat>::finished, &loop, &QEventLoop::quit);
+    watcher.setFuture(QtConcurrent::run([source = frame_source_] { return source(); }));
+    if (!watcher.isFinished()) loop.exec();
+    if (!alive) return false;  // the dialog was closed meanwhile
+    grabbing_ = false;
+    frame = watcher.result();
+  }
   if (frame.empty()) {
     report(tr("the camera gave no frame"), true);
     return false;

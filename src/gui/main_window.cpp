@@ -302,8 +302,9 @@ void MainWindow::connectActions() {
           [this]() -> std::optional<Isometry3> {
             return robot_panel_->isConnected() ? robot_panel_->currentPose() : std::nullopt;
           },
-          [this]() -> cv::Mat {
-            auto frame = captureFrame(capture_->firstDevice());
+          // Called off the GUI thread: the device is read here, when the dialog opens.
+          [device = capture_->firstDevice()]() -> cv::Mat {
+            auto frame = captureFrame(device);
             return frame ? *frame : cv::Mat();
           });
     }

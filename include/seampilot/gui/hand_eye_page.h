@@ -50,9 +50,10 @@ class HandEyePage : public CalibrationPage {
   [[nodiscard]] const seampilot::PoseDiversity* diversity() const;
   [[nodiscard]] QString diversityText() const;
 
-  // Collecting from the robot. Both sources are called on the GUI thread when "Capture sample"
-  // is pressed: the flange pose now (nullopt: none, e.g. the robot is not connected) and one
-  // camera frame (empty: none). Either source empty: the Collect group is disabled.
+  // Collecting from the robot, when "Capture sample" is pressed: the flange pose now, on the
+  // GUI thread (nullopt: none, e.g. the robot is not connected), then one camera frame, on a
+  // worker thread while the GUI keeps serving events (empty: none). Either source empty: the
+  // Collect group is disabled.
   using PoseSource = std::function<std::optional<seampilot::Isometry3>()>;
   using FrameSource = std::function<cv::Mat()>;
   void setSampleSources(PoseSource world_from_flange, FrameSource grab_frame);
@@ -93,6 +94,7 @@ class HandEyePage : public CalibrationPage {
   FrameSource frame_source_;
   seampilot::HandEyeSampleSet collected_;  // image names relative to collect_dir_
   std::filesystem::path collect_dir_;
+  bool grabbing_ = false;  // a frame is being read (captureSample)
 
   QLineEdit* samples_edit_ = nullptr;
   QLineEdit* images_edit_ = nullptr;
