@@ -16,6 +16,7 @@
 #include "seampilot/core/calibration.h"
 #include "seampilot/core/dlt_rig.h"
 #include "seampilot/core/hand_eye.h"
+#include "seampilot/core/image_file.h"
 #include "seampilot/core/psvs_calibration.h"
 #include "seampilot/core/rig_io.h"
 #include "seampilot/core/yaml_io.h"
@@ -45,9 +46,7 @@ Result<std::vector<std::string>> expandPatterns(const std::vector<std::string>& 
 }
 
 Result<cv::Mat> readGrey(const std::string& file) {
-  cv::Mat image = cv::imread(file, cv::IMREAD_GRAYSCALE);
-  if (image.empty()) return Status::error(file + ": cannot read the image");
-  return image;
+  return readImageFile(file, cv::IMREAD_GRAYSCALE);
 }
 
 Result<BoardDetection> detectIn(const std::string& file, const BoardSpec& board) {

@@ -9,6 +9,7 @@
 #include "commands.h"
 #include "seampilot/core/atomic_file.h"
 #include "seampilot/core/disparity.h"
+#include "seampilot/core/image_file.h"
 #include "seampilot/core/rectification.h"
 #include "seampilot/core/rig_io.h"
 
@@ -41,10 +42,11 @@ Status runDisparity(DisparityArguments a, std::ostream& out) {
   sgbm.block_size = a.sgbm_block;
   if (Status status = sgbm.validate(); !status) throw UsageError(status.message());
 
-  cv::Mat left = cv::imread(a.left, cv::IMREAD_GRAYSCALE);
-  if (left.empty()) return Status::error(a.left + ": not a readable image");
-  cv::Mat right = cv::imread(a.right, cv::IMREAD_GRAYSCALE);
-  if (right.empty()) return Status::error(a.right + ": not a readable image");
+  auto left_file = readImageFile(a.left, cv::IMREAD_GRAYSCALE);
+  if (!left_file) return left_file.status();
+  auto right_file = readImageFile(a.right, cv::IMREAD_GRAYSCALE);
+  if (!right_file) return right_file.status();
+  cv::Mat left = *left_file, right = *right_file;
   if (left.size() != right.size()) {
     return Status::error(detail::concat(a.left, " is ", left.cols, "x", left.rows, " but ", a.right, " is ", right.cols,
                                         "x", right.rows));

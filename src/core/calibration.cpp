@@ -18,6 +18,7 @@
 #include "seampilot/core/rig_io.h"
 #include "seampilot/core/triangulation.h"
 #include "seampilot/core/yaml_io.h"
+#include "seampilot/core/yaml_text_check.h"
 
 namespace seampilot {
 namespace {
@@ -396,6 +397,9 @@ Result<PinholeCamera> readRosCameraInfo(const std::filesystem::path& file) {
   content << stream.rdbuf();
   std::string text = content.str();
   if (text.empty()) return Status::error(file.string() + ": the file is empty");
+  // Input that hangs OpenCV 4.6's parser is refused first, as in every YAML loader.
+  if (const std::string problem = yamlTextProblem(text); !problem.empty())
+    return Status::error(file.string() + ": not valid YAML: " + problem);
   // ROS writes plain YAML; cv::FileStorage wants its directive first.
   if (text.rfind("%YAML", 0) != 0) text = "%YAML:1.0\n---\n" + text;
   cv::FileStorage fs;
@@ -403,6 +407,9 @@ Result<PinholeCamera> readRosCameraInfo(const std::filesystem::path& file) {
     fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
   } catch (const cv::Exception& e) {
     return Status::error(file.string() + ": not valid YAML: " + e.msg);
+  } catch (const std::exception& e) {
+    // OpenCV's parser lets std::length_error out of some corrupt files (fuzz finding).
+    return Status::error(file.string() + ": not valid YAML (" + e.what() + ")");
   }
   if (!fs.isOpened()) return Status::error(file.string() + ": not valid YAML");
   auto readInt = [&](const std::string& key) -> Result<int> {

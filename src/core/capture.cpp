@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "seampilot/core/atomic_file.h"
+#include "seampilot/core/image_file.h"
 
 namespace seampilot {
 
@@ -162,9 +163,7 @@ class ImageFolderSource final : public FrameSource {
 
   Result<cv::Mat> retrieve() override {
     if (grabbed_.empty()) return Status::error(describe() + ": nothing grabbed");
-    cv::Mat image = cv::imread(grabbed_.string(), cv::IMREAD_UNCHANGED);
-    if (image.empty()) return Status::error(grabbed_.string() + ": not a readable image");
-    return image;
+    return readImageFile(grabbed_);
   }
 
  private:

@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -747,7 +748,10 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
       const size_t n = ordered[k].pixels.size();
       std::vector<MatchedPoint> points(n);
       std::vector<bool> measured(n, false);
-      double previous_offset = std::numeric_limits<double>::quiet_NaN();
+      // The offsets of the last few measurements along the seam: their median steers the
+      // choice between crossings, so one stray measurement does not pull the next ones off.
+      std::array<double, 5> recent_offsets{};
+      size_t recent_count = 0;
       for (size_t i = 0; i < n; ++i) {
         const ReferenceSample& sample = reference[k][i];
         MatchedPoint& point = points[i];
@@ -762,19 +766,30 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         if (first == last) continue;
         // The other-view pixel attributed to this crossing (offset consistent with its own
         // propagated offset), nearest the previous measurement along the seam.
+        double previous_offset = std::numeric_limits<double>::quiet_NaN();
+        if (recent_count > 0) {
+          std::array<double, 5> sorted = recent_offsets;
+          const size_t used = std::min(recent_count, sorted.size());
+          std::nth_element(sorted.begin(), sorted.begin() + used / 2, sorted.begin() + used);
+          previous_offset = sorted[used / 2];
+        }
         const PropagatedPixel* best = nullptr;
-        double best_score = std::numeric_limits<double>::infinity();
+        double best_score = std::numeric_limits<double>::infinity(), best_consistency = 0;
         for (int j = first; j < last; ++j) {
           const PropagatedPixel& other = propagated[static_cast<size_t>(j)];
           const double offset = other.x - sample.position.x;
-          double score = std::abs(offset - other.offset);
+          const double consistency = std::abs(offset - other.offset);
+          double score = consistency;
           if (std::isfinite(previous_offset)) score += 0.25 * std::abs(offset - previous_offset);
           if (score < best_score) {
             best_score = score;
+            best_consistency = consistency;
             best = &other;
           }
         }
-        if (!best || best_score > 4.0) continue;
+        // Only the crossing's own consistency decides whether it is this seam's copy; the
+        // distance from the recent offsets just ranks the crossings of one row.
+        if (!best || best_consistency > 4.0) continue;
         double other_row = geometry.otherRow(m.role, sample.position, best->x);
         auto u_other = refineAtRow(images.other_grey, other_row, best->x, profile, options.subpixel);
         if (u_other) {
@@ -791,7 +806,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         point.other = {*u_other, other_row};
         point.interpolated = false;
         measured[i] = true;
-        previous_offset = point.measured_offset;
+        recent_offsets[recent_count++ % recent_offsets.size()] = point.measured_offset;
         ++m.measured_total;
       }
       m.points.push_back(std::move(points));

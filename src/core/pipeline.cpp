@@ -16,6 +16,7 @@
 #include <system_error>
 
 #include "seampilot/core/atomic_file.h"
+#include "seampilot/core/image_file.h"
 #include "seampilot/core/yaml_text_check.h"
 
 namespace seampilot {
@@ -305,14 +306,9 @@ class ReferenceImageCache {
         }
       }
     }
-    cv::Mat image;
-    try {
-      image = cv::imread(key, cv::IMREAD_UNCHANGED);
-    } catch (const cv::Exception& e) {
-      return Status::error(std::string("cannot decode image: ") + e.what());
-    }
-    if (image.empty()) return Status::error("cannot read image (missing or not an image)");
-    Result<cv::Mat> prepared = Pipeline::prepareInput(image);
+    auto image = readImageFile(key);
+    if (!image) return image.status();
+    Result<cv::Mat> prepared = Pipeline::prepareInput(*image);
     if (!prepared) return prepared.status();
     std::lock_guard lock(mutex_);
     std::erase_if(entries_, [&](const Entry& entry) { return entry.key == key; });

@@ -1,5 +1,6 @@
 #include "seampilot/core/subpixel.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 
@@ -52,8 +53,10 @@ bool sampleProfile(const cv::Mat& grey, int fixed, int centre, int half_window, 
 // Peak offset in (-0.5, 0.5) of three positive samples by a Gaussian fit (parabola of logs).
 double gaussianPeakOffset(double left, double centre, double right) {
   if (left <= 0 || centre <= 0 || right <= 0) {
+    // A neighbour outside the searched range may be higher than `centre`: keep the peak
+    // within half a sample, as the log branch does.
     const double denominator = left - 2 * centre + right;
-    return denominator == 0 ? 0.0 : 0.5 * (left - right) / denominator;
+    return denominator >= 0 ? 0.0 : std::clamp(0.5 * (left - right) / denominator, -0.5, 0.5);
   }
   const double l = std::log(left), c = std::log(centre), r = std::log(right);
   const double denominator = l - 2 * c + r;

@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "seampilot/core/drawn_segment.h"
+#include "seampilot/core/image_file.h"
 #include "seampilot/core/path_io.h"
 #include "seampilot/core/rig_io.h"
 
@@ -72,18 +73,10 @@ Status PathParameters::validate() const {
 }
 
 Result<cv::Mat> readWorkflowImage(const std::filesystem::path& file, const std::string& what) {
-  const std::string name = file.string();
-  std::error_code error;
-  if (!std::filesystem::exists(file, error)) return Status::error(what + " image " + name + ": no such file");
-  cv::Mat image;
-  try {
-    image = cv::imread(name, cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& e) {
-    return Status::error(what + " image " + name + ": " + e.what());
-  }
-  if (image.empty()) return Status::error(what + " image " + name + ": not a readable image");
-  auto prepared = Pipeline::prepareInput(image);
-  if (!prepared) return Status::error(what + " image " + name + ": " + prepared.message());
+  auto image = readImageFile(file);
+  if (!image) return Status::error(what + " image " + image.message());
+  auto prepared = Pipeline::prepareInput(*image);
+  if (!prepared) return Status::error(what + " image " + file.string() + ": " + prepared.message());
   return *prepared;
 }
 

@@ -37,6 +37,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "seampilot/core/atomic_file.h"
+#include "seampilot/core/image_file.h"
 #include "seampilot/gui/dlt_page.h"
 #include "seampilot/gui/hand_eye_page.h"
 #include "seampilot/gui/psvs_page.h"
@@ -127,9 +128,9 @@ void judgeCamera(CalibrationQuality& quality, const QString& camera, const Intri
 
 Result<BoardDetection> detectFile(const QString& file, const BoardSpec& board) {
   const std::string path = file.toStdString();
-  const cv::Mat image = cv::imread(path, cv::IMREAD_GRAYSCALE);
-  if (image.empty()) return Status::error(path + ": cannot read the image");
-  auto detection = detectBoard(image, board);
+  const auto image = readImageFile(path, cv::IMREAD_GRAYSCALE);
+  if (!image) return image.status();
+  auto detection = detectBoard(*image, board);
   if (!detection) return Status::error(path + ": " + detection.message());
   return detection;
 }

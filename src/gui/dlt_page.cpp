@@ -22,6 +22,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "seampilot/core/atomic_file.h"
+#include "seampilot/core/image_file.h"
 #include "seampilot/core/yaml_io.h"
 
 namespace seampilot::gui {
@@ -271,12 +272,12 @@ CalibrationPage::Job DltPage::prepare() {
         return outcome;
       }
       const QString& file = c == 0 ? left : right;
-      const cv::Mat image = cv::imread(file.toStdString(), cv::IMREAD_GRAYSCALE);
-      if (image.empty()) {
-        outcome->error = QObject::tr("%1: cannot read the image").arg(file);
+      const auto image = readImageFile(file.toStdString(), cv::IMREAD_GRAYSCALE);
+      if (!image) {
+        outcome->error = QString::fromStdString(image.message());
         return outcome;
       }
-      auto detections = detectLogTargets(image, options);
+      auto detections = detectLogTargets(*image, options);
       if (!detections) {
         outcome->error = QStringLiteral("%1: %2").arg(file, QString::fromStdString(detections.message()));
         return outcome;

@@ -30,6 +30,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "seampilot/core/atomic_file.h"
+#include "seampilot/core/image_file.h"
 #include "seampilot/core/rig_io.h"
 #include "seampilot/core/transform.h"
 
@@ -650,15 +651,15 @@ CalibrationPage::Job HandEyePage::prepare() {
         const fs::path path = fs::path(sample.image).is_absolute() ? fs::path(sample.image) : source_dir / sample.image;
         sample.image = path.string();
         if (sample.image_points.empty()) {
-          const cv::Mat image = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
-          if (image.empty()) {
-            outcome->error = QObject::tr("%1: cannot read the image (sample %2 of %3)")
-                                 .arg(QString::fromStdString(path.string()))
+          const auto image_file = readImageFile(path, cv::IMREAD_GRAYSCALE);
+          if (!image_file) {
+            outcome->error = QObject::tr("%1 (sample %2 of %3)")
+                                 .arg(QString::fromStdString(image_file.message()))
                                  .arg(i)
                                  .arg(samples_file);
             return outcome;
           }
-          auto detection = detectBoard(image, *board);
+          auto detection = detectBoard(*image_file, *board);
           if (!detection) {
             outcome->error = QString::fromStdString(path.string() + ": " + detection.message());
             return outcome;

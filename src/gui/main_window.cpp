@@ -26,6 +26,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "seampilot/core/atomic_file.h"
+#include "seampilot/core/image_file.h"
 #include "seampilot/core/path_io.h"
 #include "seampilot/core/rig_io.h"
 #include "seampilot/gui/calibration_dialog.h"
@@ -877,15 +878,10 @@ QDockWidget* MainWindow::dock(const QString& object_name) const {
 // ---- files ----
 
 bool MainWindow::openImage(const QString& path) {
-  cv::Mat image;
-  try {
-    image = cv::imread(path.toStdString(), cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception&) {
-    image.release();
-  }
-  auto prepared = image.empty() ? Result<cv::Mat>(Status::error("empty")) : Pipeline::prepareInput(image);
+  auto image = readImageFile(path.toStdString());
+  auto prepared = image ? Pipeline::prepareInput(*image) : Result<cv::Mat>(image.status());
   if (!prepared) {
-    last_error_ = tr("Cannot read %1 as an image").arg(path);
+    last_error_ = tr("Cannot read %1 as an image: %2").arg(path, QString::fromStdString(prepared.message()));
     statusBar()->showMessage(last_error_);
     log_->add(LogView::Level::kError, last_error_);
     return false;

@@ -24,6 +24,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "seampilot/core/atomic_file.h"
+#include "seampilot/core/image_file.h"
 #include "seampilot/core/rig_io.h"
 
 namespace seampilot::gui {
@@ -275,12 +276,12 @@ CalibrationPage::Job PsvsPage::prepare() {
           return outcome;
         }
         const QString& file = view == 0 ? left_files[i] : right_files[i];
-        const cv::Mat image = cv::imread(file.toStdString(), cv::IMREAD_GRAYSCALE);
-        if (image.empty()) {
-          outcome->error = QObject::tr("%1: cannot read the image").arg(file);
+        const auto image = readImageFile(file.toStdString(), cv::IMREAD_GRAYSCALE);
+        if (!image) {
+          outcome->error = QString::fromStdString(image.message());
           return outcome;
         }
-        auto detection = detectBoard(image, board);
+        auto detection = detectBoard(*image, board);
         if (!detection) {
           outcome->error = QStringLiteral("%1: %2").arg(file, QString::fromStdString(detection.message()));
           return outcome;

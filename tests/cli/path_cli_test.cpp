@@ -183,6 +183,38 @@ TEST_F(PathCli, DISABLED_PsvsPathMeetsTargetsOnAllSeams) {
   }
 }
 
+// The default pipeline finds both flanks of a dark line, so a row holds several crossings of
+// the copy. A stray measurement near one end of the straight seam once steered the choice for
+// the rest of it, and only 55 of 186 points were measured (under the 30 % acceptance once the
+// sub-pixel peak was clamped): nearly every point of a near-vertical line is measured.
+TEST(PathCliStraight, NearlyEveryPointOfANearVerticalLineIsMeasured) {
+  const auto scene = test::tempDir() / "straight";
+  ASSERT_EQ(cli({"synth", "--rig", "psvs", "--shape", "straight", "--out", scene.string()}).code, 0);
+  auto truth = readGroundTruth(scene / "ground_truth.yml");
+  auto rig = readPsvsRig(scene / "psvs.yml");
+  ASSERT_TRUE(truth && rig);
+  const auto& seam = truth->seams.at(0);
+  const auto pixels = PsvsModel(*rig).project(seam.points[seam.points.size() / 2]);
+  const std::string click = std::to_string(static_cast<int>(std::lround(pixels->right.x()))) + "," +
+                            std::to_string(static_cast<int>(std::lround(pixels->right.y())));
+  const auto matches = test::tempDir() / "matches.txt";
+  const CliRun run =
+      cli({"path", "--rig", (scene / "psvs.yml").string(), "--complex", (scene / "complex.png").string(), "--seam",
+           click, "--out", (test::tempDir() / "path.txt").string(), "--correspondence", matches.string()});
+  ASSERT_EQ(run.code, 0) << run.err;
+  std::ifstream in(matches);
+  std::string line;
+  size_t measured = 0, total = 0;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    ++total;
+    measured += line.back() == '0' ? 1 : 0;  // last column: interpolated
+  }
+  std::printf("straight PSVS seam, default pipeline: %zu of %zu points measured directly\n", measured, total);
+  EXPECT_GT(total, 100u);
+  EXPECT_GE(static_cast<double>(measured), 0.8 * static_cast<double>(total));
+}
+
 TEST_F(PathCli, WorldFrameWithHandEyeAndFlange) {
   const auto camera_out = test::tempDir() / "camera.txt";
   ASSERT_EQ(cli(baseArgs(camera_out)).code, 0);
@@ -273,7 +305,8 @@ TEST_F(PathCli, FailuresExitWithAMessageAndWriteNothing) {
     std::ofstream garbage(test::tempDir() / "garbage.png");
     garbage << "not a png";
   }
-  expect_failure(with({{"--complex", (test::tempDir() / "garbage.png").string()}}), 1, "not a readable image");
+  expect_failure(with({{"--complex", (test::tempDir() / "garbage.png").string()}}), 1,
+                 "garbage.png: not a PNG, JPEG, TIFF, BMP, PNM or WebP image");
   cv::Mat small(100, 100, CV_8U, cv::Scalar(128));
   cv::imwrite((test::tempDir() / "small.png").string(), small);
   expect_failure(with({{"--complex", (test::tempDir() / "small.png").string()}}), 1, "is 100x100 but the rig");

@@ -133,7 +133,7 @@ TEST(PilotCli, DisparityErrors) {
   test::CliRun run = runCli({"disparity", "--left", (dir / "none.png").string(), "--right", pair.right.string(),
                              "--out", (dir / "d.png").string()});
   EXPECT_EQ(run.code, 1);
-  EXPECT_THAT(run.err, HasSubstr("none.png: not a readable image"));
+  EXPECT_THAT(run.err, HasSubstr("none.png: no such file"));
   run = runCli({"disparity", "--left", pair.left.string(), "--right", pair.right.string(), "--method", "bm", "--out",
                 (dir / "d.png").string()});
   EXPECT_EQ(run.code, 2);

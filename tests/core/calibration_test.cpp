@@ -329,6 +329,22 @@ TEST(CameraFiles, ReadErrorsNameFileAndKey) {
   EXPECT_NE(absent.message().find("absent.yml"), std::string::npos);
 }
 
+// The YAML fuzz regressions (inputs that hung OpenCV's parser or threw std::length_error out
+// of it) read as ROS camera_info: each is refused with a message naming the file.
+TEST(CameraFiles, RosCameraInfoRefusesTheYamlParserRegressions) {
+  int checked = 0;
+  for (const char* folder : {"rig_yaml", "stereo_rig", "dlt_layout", "pipeline"}) {
+    for (const auto& entry :
+         std::filesystem::directory_iterator(test::sourceDir() / "tests/fuzz/regressions" / folder)) {
+      auto camera = readRosCameraInfo(entry.path());
+      ASSERT_FALSE(camera) << entry.path();
+      EXPECT_NE(camera.message().find(entry.path().filename().string()), std::string::npos) << camera.message();
+      ++checked;
+    }
+  }
+  EXPECT_GE(checked, 20);
+}
+
 // ---- Stereo explanation on synthetic detections ----
 
 TEST(Stereo, ExplainsAHighStereoErrorByTheUnsynchronisedPair) {

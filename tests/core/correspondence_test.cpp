@@ -82,8 +82,17 @@ TEST(Correspondence, PsvsStraightDarkLineEitherCopy) {
     EXPECT_GT(r.error.count, 100u);
     EXPECT_LE(r.error.rms, 0.3) << "max " << r.error.max;
     EXPECT_LE(r.error.max, 1.0);
-    std::printf("straight %s copy: %zu points, rms %.3f mm, max %.3f mm, seeds %d\n", left_copy ? "left" : "right",
-                r.error.count, r.error.rms, r.error.max, r.correspondence.seed_count);
+    // A near-vertical line crosses every scanline: nearly all its points are measured, not
+    // fitted (a stray measurement once made the rest of the seam fail the row test).
+    size_t direct = 0, total = 0;
+    for (const auto& polyline : r.correspondence.polylines) {
+      for (const auto& point : polyline) direct += point.interpolated ? 0 : 1;
+      total += polyline.size();
+    }
+    EXPECT_GE(static_cast<double>(direct), 0.8 * static_cast<double>(total));
+    std::printf("straight %s copy: %zu points (%zu measured directly), rms %.3f mm, max %.3f mm, seeds %d\n",
+                left_copy ? "left" : "right", r.error.count, direct, r.error.rms, r.error.max,
+                r.correspondence.seed_count);
   }
 }
 

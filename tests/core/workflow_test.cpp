@@ -69,7 +69,7 @@ TEST(Workflow, LoadErrorsNameTheFile) {
     garbage << "not a png";
   }
   files.complex = dir / "garbage.png";
-  expect_error(files, "garbage.png: not a readable image");
+  expect_error(files, "garbage.png: not a PNG, JPEG, TIFF, BMP, PNM or WebP image");
   cv::imwrite((dir / "small.png").string(), cv::Mat(100, 100, CV_8U, cv::Scalar(9)));
   files.complex = dir / "small.png";
   expect_error(files, "is 100x100 but the rig");
