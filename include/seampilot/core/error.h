@@ -87,16 +87,17 @@ std::string concat(const Args&... args) {
 
 }  // namespace seampilot
 
-#define SP_CHECK(condition, ...)                                                                                    \
-  do {                                                                                                              \
-    if (!(condition)) {                                                                                             \
-      ::seampilot::throwContractError(__FILE__, __LINE__,                                                           \
-                                      ::seampilot::detail::concat("check failed: " #condition " ", ##__VA_ARGS__)); \
-    }                                                                                                               \
+#define SP_CHECK(condition, ...)                                                                    \
+  do {                                                                                              \
+    if (!(condition)) {                                                                             \
+      ::seampilot::throwContractError(                                                              \
+          __FILE__, __LINE__,                                                                       \
+          ::seampilot::detail::concat("check failed: " #condition " " __VA_OPT__(, ) __VA_ARGS__)); \
+    }                                                                                               \
   } while (false)
 
-#define SP_CHECK_GT(a, b, ...) SP_CHECK((a) > (b), "(", (a), " vs ", (b), ") ", ##__VA_ARGS__)
-#define SP_CHECK_GE(a, b, ...) SP_CHECK((a) >= (b), "(", (a), " vs ", (b), ") ", ##__VA_ARGS__)
-#define SP_CHECK_LT(a, b, ...) SP_CHECK((a) < (b), "(", (a), " vs ", (b), ") ", ##__VA_ARGS__)
-#define SP_CHECK_LE(a, b, ...) SP_CHECK((a) <= (b), "(", (a), " vs ", (b), ") ", ##__VA_ARGS__)
-#define SP_CHECK_EQ(a, b, ...) SP_CHECK((a) == (b), "(", (a), " vs ", (b), ") ", ##__VA_ARGS__)
+#define SP_CHECK_GT(a, b, ...) SP_CHECK((a) > (b), "(", (a), " vs ", (b), ") " __VA_OPT__(, ) __VA_ARGS__)
+#define SP_CHECK_GE(a, b, ...) SP_CHECK((a) >= (b), "(", (a), " vs ", (b), ") " __VA_OPT__(, ) __VA_ARGS__)
+#define SP_CHECK_LT(a, b, ...) SP_CHECK((a) < (b), "(", (a), " vs ", (b), ") " __VA_OPT__(, ) __VA_ARGS__)
+#define SP_CHECK_LE(a, b, ...) SP_CHECK((a) <= (b), "(", (a), " vs ", (b), ") " __VA_OPT__(, ) __VA_ARGS__)
+#define SP_CHECK_EQ(a, b, ...) SP_CHECK((a) == (b), "(", (a), " vs ", (b), ") " __VA_OPT__(, ) __VA_ARGS__)
