@@ -187,7 +187,10 @@ Status runHandEye(const HandEyeArguments& a, std::ostream& out) {
       if (sample.image_points.empty()) {
         auto detection = detectIn(image_path.string(), board);
         if (!detection) return detection.status();
-        if (detection->found) sample.image_points = detection->image_points;
+        if (detection->found) {
+          sample.image_points = detection->image_points;
+          sample.point_ids = detection->point_ids;  // a partial ChArUco view
+        }
       }
       std::error_code error;
       if (fs::exists(image_path, error)) {

@@ -74,7 +74,8 @@ class VideoCaptureSource final : public FrameSource {
     try {
       switch (spec_.kind) {
         case SourceSpec::Kind::kCameraIndex:
-          opened = capture_.open(spec_.index, cv::CAP_ANY);
+          // V4L2, as for /dev/videoN: CAP_ANY would first try gphoto2's USB scan.
+          opened = capture_.open(spec_.index, cv::CAP_V4L2);
           break;
         case SourceSpec::Kind::kCameraDevice:
           opened = capture_.open(spec_.location, cv::CAP_V4L2);

@@ -60,10 +60,11 @@ cv::Mat toCv(const Eigen::Vector3d& v) {
 // Everything the reprojection cost needs.
 struct Problem {
   const PinholeCamera* camera = nullptr;
-  std::vector<Eigen::Vector3d> object;
+  std::vector<std::vector<Eigen::Vector3d>> objects;  // per sample: the board points it sees
   std::vector<Isometry3> world_from_flange;
   std::vector<const std::vector<cv::Point2f>*> pixels;
-  [[nodiscard]] int residualCount() const { return static_cast<int>(2 * object.size() * world_from_flange.size()); }
+  std::vector<int> first_residual;  // per sample, and the total at the end
+  [[nodiscard]] int residualCount() const { return first_residual.empty() ? 0 : first_residual.back(); }
 };
 
 // Residuals (projected - measured) for flange_from_camera and world_from_board; a point
@@ -76,8 +77,9 @@ void residuals(const Problem& problem, const Isometry3& flange_from_camera, cons
     const Isometry3 camera_from_board =
         (problem.world_from_flange[i] * flange_from_camera).inverse() * world_from_board;
     const auto& measured = *problem.pixels[i];
-    for (size_t j = 0; j < problem.object.size(); ++j) {
-      const Eigen::Vector3d p = camera_from_board * problem.object[j];
+    const auto& object = problem.objects[i];
+    for (size_t j = 0; j < object.size(); ++j) {
+      const Eigen::Vector3d p = camera_from_board * object[j];
       if (p.z() <= 1e-6) {
         out(k++) = 1000.0;
         out(k++) = 1000.0;
@@ -175,7 +177,6 @@ void scoreEstimate(const Problem& problem, const std::vector<Isometry3>& camera_
   residuals(problem, estimate.flange_from_camera, estimate.world_from_board, r);
   estimate.reprojection_rms_px = std::sqrt(r.squaredNorm() / (problem.residualCount() / 2));
   double sum_rotation = 0.0, sum_translation = 0.0;
-  const size_t points = problem.object.size();
   for (size_t i = 0; i < problem.world_from_flange.size(); ++i) {
     const Isometry3 predicted =
         (problem.world_from_flange[i] * estimate.flange_from_camera).inverse() * estimate.world_from_board;
@@ -188,9 +189,8 @@ void scoreEstimate(const Problem& problem, const std::vector<Isometry3>& camera_
       residual.image = (*used)[i].image;
       residual.rotation_deg = rotation;
       residual.translation_mm = translation;
-      residual.reprojection_rms_px =
-          std::sqrt(r.segment(static_cast<int>(2 * points * i), static_cast<int>(2 * points)).squaredNorm() /
-                    static_cast<double>(points));
+      const int first = problem.first_residual[i], count = problem.first_residual[i + 1] - first;
+      residual.reprojection_rms_px = std::sqrt(r.segment(first, count).squaredNorm() / (count / 2));
       per_pose->push_back(residual);
     }
   }
@@ -265,9 +265,31 @@ Result<HandEyeResult> calibrateHandEye(const PinholeCamera& camera, const BoardS
       result.skipped.push_back(sampleLabel(samples, i) + ": board not detected");
       continue;
     }
-    if (static_cast<int>(samples[i].image_points.size()) != board.pointCount()) {
+    const auto& ids = samples[i].point_ids;
+    if (ids.empty() && static_cast<int>(samples[i].image_points.size()) != board.pointCount()) {
       return Status::error(sampleLabel(samples, i) + ": " + std::to_string(samples[i].image_points.size()) +
                            " image points, board " + board.toString() + " has " + std::to_string(board.pointCount()));
+    }
+    if (!ids.empty()) {
+      // A partial view: as many ids as points, ascending board indices, enough of them and
+      // not all on one line (else the board pose in that view is not determined).
+      if (ids.size() != samples[i].image_points.size()) {
+        return Status::error(sampleLabel(samples, i) + ": " + std::to_string(samples[i].image_points.size()) +
+                             " image points but " + std::to_string(ids.size()) + " point ids");
+      }
+      for (size_t k = 0; k < ids.size(); ++k) {
+        if (ids[k] < 0 || ids[k] >= board.pointCount() || (k > 0 && ids[k] <= ids[k - 1])) {
+          return Status::error(sampleLabel(samples, i) + ": point id " + std::to_string(ids[k]) +
+                               " is out of range or not ascending (board " + board.toString() + ", ids 0.." +
+                               std::to_string(board.pointCount() - 1) + ")");
+        }
+      }
+      if (static_cast<int>(ids.size()) < kMinPartialBoardPoints || boardPointsCollinear(board.objectPointsOf(ids))) {
+        result.skipped.push_back(sampleLabel(samples, i) + ": only " + std::to_string(ids.size()) +
+                                 " board points, or all on one line (at least " +
+                                 std::to_string(kMinPartialBoardPoints) + " not on a line are needed)");
+        continue;
+      }
     }
     if (!isRotation(samples[i].world_from_flange.rotation(), 1e-6))
       return Status::error(sampleLabel(samples, i) + ": world_from_flange is not a rigid transform");
@@ -295,13 +317,14 @@ Result<HandEyeResult> calibrateHandEye(const PinholeCamera& camera, const BoardS
   result.diversity = assessPoseDiversity(flange_poses);
 
   // Board pose in each image.
-  const std::vector<cv::Point3f> object = board.objectPoints();
   const cv::Mat k = camera.cameraMatrixCv(), d = camera.distortionCv();
   std::vector<Isometry3> camera_from_board;
   std::vector<cv::Mat> r_gripper, t_gripper, r_target, t_target;
   for (size_t i = 0; i < used.size(); ++i) {
     cv::Mat rvec, tvec;
     bool ok = false;
+    const std::vector<cv::Point3f> object =
+        used[i].point_ids.empty() ? board.objectPoints() : board.objectPointsOf(used[i].point_ids);
     try {
       ok = cv::solvePnP(object, used[i].image_points, k, d, rvec, tvec, false, cv::SOLVEPNP_IPPE);
       if (ok) cv::solvePnPRefineLM(object, used[i].image_points, k, d, rvec, tvec);
@@ -325,9 +348,20 @@ Result<HandEyeResult> calibrateHandEye(const PinholeCamera& camera, const BoardS
 
   Problem problem;
   problem.camera = &camera;
-  problem.object = board.objectPointsEigen();
   problem.world_from_flange = flange_poses;
-  for (const auto& s : used) problem.pixels.push_back(&s.image_points);
+  const std::vector<Eigen::Vector3d> all_points = board.objectPointsEigen();
+  problem.first_residual.push_back(0);
+  for (const auto& s : used) {
+    std::vector<Eigen::Vector3d> seen;
+    if (s.point_ids.empty()) {
+      seen = all_points;
+    } else {
+      for (int id : s.point_ids) seen.push_back(all_points[static_cast<size_t>(id)]);
+    }
+    problem.first_residual.push_back(problem.first_residual.back() + 2 * static_cast<int>(seen.size()));
+    problem.objects.push_back(std::move(seen));
+    problem.pixels.push_back(&s.image_points);
+  }
 
   const std::vector<std::pair<cv::HandEyeCalibrationMethod, std::string>> methods = {
       {cv::CALIB_HAND_EYE_TSAI, "Tsai"},
@@ -401,6 +435,7 @@ Status writeHandEyeSamples(const std::filesystem::path& file, const HandEyeSampl
         }
         fs << prefix + "image_points" << points;
       }
+      if (!s.point_ids.empty()) fs << prefix + "point_ids" << cv::Mat(cv::Mat(s.point_ids, true).t());
     }
     return Status::ok();
   });
@@ -442,6 +477,23 @@ Result<HandEyeSampleSet> readHandEyeSamples(const std::filesystem::path& file) {
           return yaml->error(prefix + "image_points", "holds a non-finite value");
         sample.image_points.emplace_back(static_cast<float>(x), static_cast<float>(y));
       }
+    }
+    if (yaml->has(prefix + "point_ids")) {
+      // Checked against the board when solving (the file may name no board).
+      cv::Mat ids;
+      try {
+        yaml->node(prefix + "point_ids") >> ids;
+      } catch (const cv::Exception&) {
+        return yaml->error(prefix + "point_ids", "is not a matrix");
+      }
+      if (ids.empty() || ids.rows != 1 || ids.channels() != 1 || ids.depth() != CV_32S)
+        return yaml->error(prefix + "point_ids", "must be a 1 x N integer matrix");
+      if (ids.cols != static_cast<int>(sample.image_points.size())) {
+        return yaml->error(
+            prefix + "point_ids", "must hold one id per image point",
+            std::to_string(ids.cols) + " ids, " + std::to_string(sample.image_points.size()) + " points");
+      }
+      sample.point_ids.assign(ids.ptr<int>(0), ids.ptr<int>(0) + ids.cols);
     }
     set.samples.push_back(std::move(sample));
   }

@@ -11,7 +11,9 @@ namespace seampilot::gui {
 
 Result<cv::Mat> captureFrame(int device) {
   try {
-    cv::VideoCapture camera(device);
+    // V4L2 only: CAP_ANY also tries gphoto2, which scans every USB device (slow, and it
+    // leaks the device list under ASan) before a UVC camera is opened.
+    cv::VideoCapture camera(device, cv::CAP_V4L2);
     if (!camera.isOpened())
       return Status::error(detail::concat("camera ", device, ": cannot be opened (is it connected?)"));
     cv::Mat frame;

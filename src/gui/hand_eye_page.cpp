@@ -183,12 +183,12 @@ HandEyePage::HandEyePage(QWidget* parent) : CalibrationPage(parent) {
 
   auto* inputs = new QGroupBox(tr("Samples, camera and board"), this);
   auto* form = new QGridLayout(inputs);
-  samples_edit_ =
-      addFileRow(form, 0, tr("Samples / poses"),
-                 tr("samples.yml as seampilot-cli calibrate handeye --poses takes it: board, sample_count, "
-                    "sample_i_image, sample_i_world_from_flange (4x4 mm), optional sample_i_image_points. A saved "
-                    "samples/samples.yml re-solves without the robot."),
-                 tr("Samples (*.yml *.yaml *.xml);;All files (*)"));
+  samples_edit_ = addFileRow(form, 0, tr("Samples / poses"),
+                             tr("samples.yml as seampilot-cli calibrate handeye --poses takes it: board, sample_count, "
+                                "sample_i_image, sample_i_world_from_flange (4x4 mm), optional sample_i_image_points "
+                                "and sample_i_point_ids (a partial ChArUco view). A saved "
+                                "samples/samples.yml re-solves without the robot."),
+                             tr("Samples (*.yml *.yaml *.xml);;All files (*)"));
   images_edit_ = new QLineEdit(inputs);
   images_edit_->setPlaceholderText(tr("optional: images for the samples in order (files or patterns, ';')"));
   images_edit_->setToolTip(
@@ -462,11 +462,14 @@ bool HandEyePage::captureSample() {
            true);
     return false;
   }
-  if (static_cast<int>(detection->image_points.size()) != board->pointCount()) {
-    // samples.yml keeps every board point in order: a partial (ChArUco) view cannot be stored.
-    report(tr("only %1 of the %2 board points seen: sample not added (the whole board must be in view)")
+  // A partial (ChArUco) view is kept with its point ids, if it can fix the board pose.
+  if (!detection->point_ids.empty() && (static_cast<int>(detection->point_ids.size()) < kMinPartialBoardPoints ||
+                                        boardPointsCollinear(board->objectPointsOf(detection->point_ids)))) {
+    report(tr("only %1 of the %2 board points seen, or all on one line: sample not added (at least %3 not on a "
+              "line are needed)")
                .arg(detection->image_points.size())
-               .arg(board->pointCount()),
+               .arg(board->pointCount())
+               .arg(kMinPartialBoardPoints),
            true);
     return false;
   }
@@ -495,7 +498,7 @@ bool HandEyePage::captureSample() {
     return false;
   }
   collected_.board = board->toString();
-  collected_.samples.push_back({name, *world_from_flange, detection->image_points});
+  collected_.samples.push_back({name, *world_from_flange, detection->image_points, detection->point_ids});
   if (Status s = writeCollected(); !s) {
     collected_.samples.pop_back();
     fs::remove(image_file, error);
@@ -503,9 +506,10 @@ bool HandEyePage::captureSample() {
     return false;
   }
   showCollected();
-  report(tr("sample %1 captured: %2 board corners, %3")
+  report(tr("sample %1 captured: %2 of %3 board corners, %4")
              .arg(collected_.samples.size())
              .arg(detection->image_points.size())
+             .arg(board->pointCount())
              .arg(QString::fromStdString(image_file.string())),
          false);
   return true;
@@ -646,6 +650,7 @@ CalibrationPage::Job HandEyePage::prepare() {
       if (!image_files.isEmpty()) {
         sample.image = image_files[i].toStdString();
         sample.image_points.clear();  // images given: detect in them
+        sample.point_ids.clear();
       }
       if (!sample.image.empty()) {
         const fs::path path = fs::path(sample.image).is_absolute() ? fs::path(sample.image) : source_dir / sample.image;
@@ -664,7 +669,10 @@ CalibrationPage::Job HandEyePage::prepare() {
             outcome->error = QString::fromStdString(path.string() + ": " + detection.message());
             return outcome;
           }
-          if (detection->found) sample.image_points = detection->image_points;
+          if (detection->found) {
+            sample.image_points = detection->image_points;
+            sample.point_ids = detection->point_ids;  // a partial ChArUco view
+          }
         }
       }
       outcome->samples.samples.push_back(std::move(sample));

@@ -156,6 +156,9 @@ MainWindow::~MainWindow() {
   // Work still running holds only its own copy of the job: cancel it and wait.
   if (work_) work_->cancel = true;
   if (watcher_) watcher_->waitForFinished();
+  // The undo stack is a child, destroyed by ~QWidget after this destructor: it then emits
+  // cleanChanged, whose slot would call into a MainWindow that no longer exists (UBSan).
+  undo_->disconnect(this);
 }
 
 QDockWidget* MainWindow::addDock(const QString& title, const QString& name, QWidget* widget, Qt::DockWidgetArea area) {

@@ -303,6 +303,78 @@ TEST(HandEye, DISABLED_TwoHundredSeedSweep) {
   EXPECT_LT(sum_refined, 0.5 * sum_best);
 }
 
+// Partial ChArUco-style views: each sample keeps a random rectangle of the board's corners,
+// at least 6 x 4 of the 9 x 6 (a board partly out of view or occluded; 24 to 54 corners), with
+// their point ids, as BoardDetection gives them.
+void keepPartialViews(Scenario& s, std::mt19937_64& rng) {
+  for (auto& sample : s.samples) {
+    std::uniform_int_distribution<int> first_col(0, s.board.cols - 6), first_row(0, s.board.rows - 4);
+    const int c0 = first_col(rng), r0 = first_row(rng);
+    const int c1 = std::uniform_int_distribution<int>(c0 + 5, s.board.cols - 1)(rng);
+    const int r1 = std::uniform_int_distribution<int>(r0 + 3, s.board.rows - 1)(rng);
+    std::vector<cv::Point2f> kept;
+    std::vector<int> ids;
+    for (int r = r0; r <= r1; ++r) {
+      for (int c = c0; c <= c1; ++c) {
+        ids.push_back(r * s.board.cols + c);
+        kept.push_back(sample.image_points[static_cast<size_t>(ids.back())]);
+      }
+    }
+    sample.image_points = kept;
+    sample.point_ids = ids;
+  }
+}
+
+TEST(HandEye, PartialViewsWithPointIdsMeetTheTargets) {
+  Scenario s = makeScenario(test::rng(), 15, 0.1);
+  keepPartialViews(s, test::rng());
+  auto result = calibrateHandEye(s.camera, s.board, s.samples);
+  ASSERT_TRUE(result) << result.message();
+  EXPECT_TRUE(result->skipped.empty());
+  const double rotation = rotationErrorDeg(result->refined.flange_from_camera, s.flange_from_camera);
+  const double translation = translationErrorMm(result->refined.flange_from_camera, s.flange_from_camera);
+  std::printf("[ hand-eye ] partial views: refined %.4f deg %.4f mm, %.3f px\n", rotation, translation,
+              result->refined.reprojection_rms_px);
+  EXPECT_LE(rotation, 0.05);
+  EXPECT_LE(translation, 0.5);
+  EXPECT_LT(result->refined.reprojection_rms_px, 0.2);  // 0.1 px noise on each coordinate
+  ASSERT_EQ(result->per_pose.size(), s.samples.size());
+  for (const auto& pose : result->per_pose) EXPECT_LT(pose.reprojection_rms_px, 0.3) << pose.image;
+
+  // The point ids are saved and read back; re-solving gives the same result.
+  const auto file = test::tempDir() / "samples.yml";
+  ASSERT_TRUE(writeHandEyeSamples(file, {s.board.toString(), s.samples}));
+  auto read = readHandEyeSamples(file);
+  ASSERT_TRUE(read) << read.message();
+  for (size_t i = 0; i < s.samples.size(); ++i) EXPECT_EQ(read->samples[i].point_ids, s.samples[i].point_ids);
+  auto again = calibrateHandEye(s.camera, s.board, read->samples);
+  ASSERT_TRUE(again) << again.message();
+  EXPECT_MATRIX_NEAR(again->refined.flange_from_camera.matrix(), result->refined.flange_from_camera.matrix(), 1e-4);
+}
+
+TEST(HandEye, BadPointIdsAreErrorsAndTooFewPointsSkipTheSample) {
+  Scenario s = makeScenario(test::rng(), 6, 0.1);
+  keepPartialViews(s, test::rng());
+  auto bad = s.samples;
+  bad[2].point_ids.pop_back();
+  auto mismatch = calibrateHandEye(s.camera, s.board, bad);
+  ASSERT_FALSE(mismatch);
+  EXPECT_NE(mismatch.message().find("point ids"), std::string::npos) << mismatch.message();
+  bad = s.samples;
+  bad[1].point_ids.back() = s.board.pointCount();
+  auto out_of_range = calibrateHandEye(s.camera, s.board, bad);
+  ASSERT_FALSE(out_of_range);
+  EXPECT_NE(out_of_range.message().find("out of range"), std::string::npos) << out_of_range.message();
+  // One row of corners: the board pose is not determined in that view, so it is skipped.
+  auto one_row = s.samples;
+  one_row[0].point_ids = {0, 1, 2, 3, 4, 5, 6, 7};
+  one_row[0].image_points.resize(8);
+  auto skipped = calibrateHandEye(s.camera, s.board, one_row);
+  ASSERT_TRUE(skipped) << skipped.message();
+  ASSERT_EQ(skipped->skipped.size(), 1u);
+  EXPECT_NE(skipped->skipped[0].find("on one line"), std::string::npos) << skipped->skipped[0];
+}
+
 TEST(HandEye, SamplesAreSavedAndReSolvedIdentically) {
   Scenario s = makeScenario(test::rng(), 10, 0.1);
   auto first = calibrateHandEye(s.camera, s.board, s.samples);

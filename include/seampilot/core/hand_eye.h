@@ -28,6 +28,9 @@ struct HandEyeSample {
   std::string image;  // image file (relative to the samples file's folder), may be empty
   Isometry3 world_from_flange = Isometry3::Identity();
   std::vector<cv::Point2f> image_points;  // BoardSpec::objectPoints() order; empty: not detected
+  // A partial (ChArUco) view: the objectPoints() index of each image point, ascending
+  // (BoardDetection::point_ids); empty: image_points holds every board point.
+  std::vector<int> point_ids;
 };
 
 // How well a set of robot poses constrains AX = XB (relative motions between all pose pairs).
