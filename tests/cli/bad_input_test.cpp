@@ -95,27 +95,122 @@ struct Inputs {
   fs::path operator/(const std::string& name) const { return root / name; }
 };
 
+// Makes every input file in the empty folder `root`.
+void makeInputs(const fs::path& root) {
+  Inputs in;
+  in.root = root;
+  in.psvs = root / "psvs";
+  in.stereo = root / "stereo";
+  auto synth = test::runCli({"synth", "--rig", "psvs", "--shape", "straight", "--out", in.psvs.string()});
+  EXPECT_EQ(synth.code, 0) << synth.err;
+  synth = test::runCli({"synth", "--rig", "stereo", "--shape", "straight", "--out", in.stereo.string()});
+  EXPECT_EQ(synth.code, 0) << synth.err;
+  synth = test::runCli(
+      {"synth", "--rig", "psvs", "--shape", "straight", "--bit-depth", "16", "--out", (in / "psvs16").string()});
+  EXPECT_EQ(synth.code, 0) << synth.err;
+
+  // Images.
+  const std::string png = readText(in.psvs / "complex.png");
+  writeText(in / "truncated.png", png.substr(0, png.size() / 2));
+  std::string corrupt = png;
+  for (std::size_t i = 64; i < corrupt.size(); i += 7) corrupt[i] = static_cast<char>(corrupt[i] ^ 0x5A);
+  writeText(in / "corrupt.png", corrupt);
+  writeText(in / "empty.png", "");
+  writeText(in / "text.png", "not an image\n");
+  cv::imwrite((in / "small.png").string(), cv::Mat(200, 300, CV_8UC1, cv::Scalar(128)));
+  cv::imwrite((in / "thin.png").string(), cv::Mat(100000, 1, CV_8UC1, cv::Scalar(128)));
+  writeText(in / "huge_grey.png", pngClaiming(30000, 30000, CV_8UC1));
+  writeText(in / "huge_colour.png", pngClaiming(30000, 30000, CV_8UC3));
+  cv::Mat grey = cv::imread((in.psvs / "complex.png").string(), cv::IMREAD_UNCHANGED), colour;
+  cv::cvtColor(grey, colour, cv::COLOR_GRAY2BGR);
+  cv::imwrite((in / "colour.png").string(), colour);
+  fs::create_directories(in / "corrupt_frames");
+  fs::copy_file(in / "corrupt.png", in / "corrupt_frames/frame_000.png");
+  fs::copy_file(in / "truncated.png", in / "corrupt_frames/frame_001.png");
+  fs::create_symlink("loop", in / "loop");  // unreadable for every user, root included
+
+  // PSVS rig files.
+  for (const char* name : {"nan", "b0", "bneg", "av0", "nokey"})
+    fs::copy_file(in.psvs / "psvs.yml", in / (std::string(name) + ".yml"));
+  replaceLine(in / "nan.yml", "a_u", "a_u: .nan");
+  replaceLine(in / "b0.yml", "b", "b: 0.");
+  replaceLine(in / "bneg.yml", "b", "b: -80.");
+  replaceLine(in / "av0.yml", "a_v", "a_v: 0.");
+  replaceLine(in / "nokey.yml", "v_0", "# v_0 removed");
+  writeText(in / "empty.yml", "");
+  writeText(in / "garbage.yml", "%YAML:1.0\n---\na_u: [1, 2\n  b: {{{\n");
+
+  // Stereo rigs.
+  for (const char* name : {"st_m1", "st_d1", "st_r", "st_t", "st_noext"})
+    fs::copy(in.stereo, in / name, fs::copy_options::recursive);
+  replaceMatrixData(in / "st_m1/intrinsics.yml", "M1", "[ 0., 0., 0., 0., 0., 0., 0., 0., 0. ]");
+  replaceMatrixData(in / "st_d1/intrinsics.yml", "D1", "[ .nan, 0., 0., 0., 0. ]");
+  replaceMatrixData(in / "st_r/extrinsics.yml", "R", "[ 0., 0., 0., 0., 0., 0., 0., 0., 0. ]");
+  replaceMatrixData(in / "st_t/extrinsics.yml", "T", "[ 0., 0., 0. ]");
+  fs::remove(in / "st_noext/extrinsics.yml");
+
+  // Hand-eye and flange.
+  fs::copy_file(in.psvs / "handeye.yml", in / "handeye_singular.yml");
+  replaceMatrixData(in / "handeye_singular.yml", "F_T_C",
+                    "[ 0., 0., 0., 1., 0., 0., 0., 2., 0., 0., 0., 3., 0., 0., 0., 1. ]");
+  fs::copy_file(in.psvs / "handeye.yml", in / "handeye_nan.yml");
+  replaceMatrixData(in / "handeye_nan.yml", "F_T_C",
+                    "[ 1., 0., 0., .nan, 0., 1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1. ]");
+  fs::copy_file(in.psvs / "flange.yml", in / "flange_scaled.yml");
+  replaceMatrixData(in / "flange_scaled.yml", "W_T_F",
+                    "[ 2., 0., 0., 1., 0., 2., 0., 2., 0., 0., 2., 3., 0., 0., 0., 1. ]");
+
+  // Pipelines.
+  writeText(in / "pl_unknown.yml", "steps:\n  - { op: blur }\n");
+  writeText(in / "pl_even.yml", "steps:\n  - { op: median, ksize: 4 }\n");
+  writeText(in / "pl_nan.yml", "steps:\n  - { op: gaussian, sigma: .nan }\n");
+
+  // Path files for send.
+  writeText(in / "p_nan.txt", "1 2 nan 0 0 0\n");
+  writeText(in / "p_empty.txt", "# nothing\n");
+  writeText(in / "p_far.txt", "5000 0 0 0 0 0\n");
+  writeText(in / "p_short.txt", "500 0 300\n");
+}
+
+// ctest runs each case in a process of its own: the first one makes the inputs (three
+// synthesized scenes and the broken copies, several seconds under ASan) and the others reuse
+// them. The folder is named after this binary's path, size and time, so a rebuilt binary makes
+// its own; it is built under a temporary name and renamed when complete (a process that loses
+// the race uses the winner's). Folders of earlier builds are removed after a day.
+fs::path sharedInputFolder() {
+  std::error_code error;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", error);
+  const auto size = fs::file_size(exe, error);
+  const auto time = fs::last_write_time(exe, error).time_since_epoch().count();
+  const std::string key = exe.string() + ":" + std::to_string(size) + ":" + std::to_string(time);
+  const std::string prefix = "seampilot-bad-input-";
+  const fs::path root = fs::temp_directory_path() / (prefix + std::to_string(std::hash<std::string>{}(key)));
+  if (fs::exists(root / "complete", error)) return root;
+  const fs::path building = root.string() + ".tmp-" + std::to_string(::getpid());
+  fs::remove_all(building, error);
+  fs::create_directories(building);
+  makeInputs(building);
+  writeText(building / "complete", key + "\n");
+  fs::rename(building, root, error);
+  if (error) fs::remove_all(building, error);  // another process renamed its copy first
+  const auto now = fs::file_time_type::clock::now();
+  for (const auto& entry : fs::directory_iterator(fs::temp_directory_path(), error)) {
+    const std::string name = entry.path().filename().string();
+    std::error_code age_error;
+    if (name.rfind(prefix, 0) == 0 && entry.path() != root &&
+        now - fs::last_write_time(entry.path(), age_error) > std::chrono::hours(24) && !age_error) {
+      fs::remove_all(entry.path(), age_error);
+    }
+  }
+  return root;
+}
+
 const Inputs& inputs() {
   static const Inputs made = [] {
     Inputs in;
-    in.root = fs::temp_directory_path() / ("seampilot-bad-input-" + std::to_string(::getpid()));
-    fs::remove_all(in.root);
-    fs::create_directories(in.root);
-    static const fs::path root = in.root;
-    std::atexit([] {
-      std::error_code error;
-      fs::remove_all(root, error);
-    });
+    in.root = sharedInputFolder();
     in.psvs = in.root / "psvs";
     in.stereo = in.root / "stereo";
-    auto synth = test::runCli({"synth", "--rig", "psvs", "--shape", "straight", "--out", in.psvs.string()});
-    EXPECT_EQ(synth.code, 0) << synth.err;
-    synth = test::runCli({"synth", "--rig", "stereo", "--shape", "straight", "--out", in.stereo.string()});
-    EXPECT_EQ(synth.code, 0) << synth.err;
-    synth = test::runCli(
-        {"synth", "--rig", "psvs", "--shape", "straight", "--bit-depth", "16", "--out", (in / "psvs16").string()});
-    EXPECT_EQ(synth.code, 0) << synth.err;
-
     auto truth = readGroundTruth(in.psvs / "ground_truth.yml");
     auto rig = readPsvsRig(in.psvs / "psvs.yml");
     EXPECT_TRUE(truth && rig);
@@ -124,67 +219,6 @@ const Inputs& inputs() {
     in.seam_click = std::to_string(static_cast<int>(std::lround(pixels->right.x()))) + "," +
                     std::to_string(static_cast<int>(std::lround(pixels->right.y())));
 
-    // Images.
-    const std::string png = readText(in.psvs / "complex.png");
-    writeText(in / "truncated.png", png.substr(0, png.size() / 2));
-    std::string corrupt = png;
-    for (std::size_t i = 64; i < corrupt.size(); i += 7) corrupt[i] = static_cast<char>(corrupt[i] ^ 0x5A);
-    writeText(in / "corrupt.png", corrupt);
-    writeText(in / "empty.png", "");
-    writeText(in / "text.png", "not an image\n");
-    cv::imwrite((in / "small.png").string(), cv::Mat(200, 300, CV_8UC1, cv::Scalar(128)));
-    cv::imwrite((in / "thin.png").string(), cv::Mat(100000, 1, CV_8UC1, cv::Scalar(128)));
-    writeText(in / "huge_grey.png", pngClaiming(30000, 30000, CV_8UC1));
-    writeText(in / "huge_colour.png", pngClaiming(30000, 30000, CV_8UC3));
-    cv::Mat grey = cv::imread((in.psvs / "complex.png").string(), cv::IMREAD_UNCHANGED), colour;
-    cv::cvtColor(grey, colour, cv::COLOR_GRAY2BGR);
-    cv::imwrite((in / "colour.png").string(), colour);
-    fs::create_directories(in / "corrupt_frames");
-    fs::copy_file(in / "corrupt.png", in / "corrupt_frames/frame_000.png");
-    fs::copy_file(in / "truncated.png", in / "corrupt_frames/frame_001.png");
-    fs::create_symlink("loop", in / "loop");  // unreadable for every user, root included
-
-    // PSVS rig files.
-    for (const char* name : {"nan", "b0", "bneg", "av0", "nokey"})
-      fs::copy_file(in.psvs / "psvs.yml", in / (std::string(name) + ".yml"));
-    replaceLine(in / "nan.yml", "a_u", "a_u: .nan");
-    replaceLine(in / "b0.yml", "b", "b: 0.");
-    replaceLine(in / "bneg.yml", "b", "b: -80.");
-    replaceLine(in / "av0.yml", "a_v", "a_v: 0.");
-    replaceLine(in / "nokey.yml", "v_0", "# v_0 removed");
-    writeText(in / "empty.yml", "");
-    writeText(in / "garbage.yml", "%YAML:1.0\n---\na_u: [1, 2\n  b: {{{\n");
-
-    // Stereo rigs.
-    for (const char* name : {"st_m1", "st_d1", "st_r", "st_t", "st_noext"})
-      fs::copy(in.stereo, in / name, fs::copy_options::recursive);
-    replaceMatrixData(in / "st_m1/intrinsics.yml", "M1", "[ 0., 0., 0., 0., 0., 0., 0., 0., 0. ]");
-    replaceMatrixData(in / "st_d1/intrinsics.yml", "D1", "[ .nan, 0., 0., 0., 0. ]");
-    replaceMatrixData(in / "st_r/extrinsics.yml", "R", "[ 0., 0., 0., 0., 0., 0., 0., 0., 0. ]");
-    replaceMatrixData(in / "st_t/extrinsics.yml", "T", "[ 0., 0., 0. ]");
-    fs::remove(in / "st_noext/extrinsics.yml");
-
-    // Hand-eye and flange.
-    fs::copy_file(in.psvs / "handeye.yml", in / "handeye_singular.yml");
-    replaceMatrixData(in / "handeye_singular.yml", "F_T_C",
-                      "[ 0., 0., 0., 1., 0., 0., 0., 2., 0., 0., 0., 3., 0., 0., 0., 1. ]");
-    fs::copy_file(in.psvs / "handeye.yml", in / "handeye_nan.yml");
-    replaceMatrixData(in / "handeye_nan.yml", "F_T_C",
-                      "[ 1., 0., 0., .nan, 0., 1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1. ]");
-    fs::copy_file(in.psvs / "flange.yml", in / "flange_scaled.yml");
-    replaceMatrixData(in / "flange_scaled.yml", "W_T_F",
-                      "[ 2., 0., 0., 1., 0., 2., 0., 2., 0., 0., 2., 3., 0., 0., 0., 1. ]");
-
-    // Pipelines.
-    writeText(in / "pl_unknown.yml", "steps:\n  - { op: blur }\n");
-    writeText(in / "pl_even.yml", "steps:\n  - { op: median, ksize: 4 }\n");
-    writeText(in / "pl_nan.yml", "steps:\n  - { op: gaussian, sigma: .nan }\n");
-
-    // Path files for send.
-    writeText(in / "p_nan.txt", "1 2 nan 0 0 0\n");
-    writeText(in / "p_empty.txt", "# nothing\n");
-    writeText(in / "p_far.txt", "5000 0 0 0 0 0\n");
-    writeText(in / "p_short.txt", "500 0 300\n");
     return in;
   }();
   return made;
