@@ -24,7 +24,22 @@ struct PsvsCase {
 struct Measured {
   test::ErrorStats error;
   SeamCorrespondence correspondence;
+  std::vector<Eigen::Vector3d> points;  // triangulated, camera frame
 };
+
+// Share of a ground-truth seam's samples with an output point within 1 mm.
+double coverageOf(const SeamGroundTruth& truth, const std::vector<Eigen::Vector3d>& points) {
+  size_t covered = 0;
+  for (const auto& sample : truth.points) {
+    for (const auto& p : points) {
+      if ((p - sample).norm() < 1.0) {
+        ++covered;
+        break;
+      }
+    }
+  }
+  return truth.points.empty() ? 0.0 : static_cast<double>(covered) / static_cast<double>(truth.points.size());
+}
 
 std::vector<Measured> runPsvs(const PsvsCase& c, bool click_left_copy, std::string* failure = nullptr) {
   SynthesisOptions options;
@@ -68,7 +83,11 @@ std::vector<Measured> runPsvs(const PsvsCase& c, bool click_left_copy, std::stri
         if (triangulated) points.push_back(triangulated->camera_point);
       }
     }
-    results.push_back({test::errorAgainst(points, truth), *correspondence});
+    // A T-junction's bar and stem are one connected edge: a click picks both.
+    const bool junction = c.shape == SeamShape::kTJunction;
+    results.push_back(
+        {junction ? test::errorAgainst(points, scene.ground_truth.seams) : test::errorAgainst(points, truth),
+         *correspondence, points});
   }
   return results;
 }
@@ -172,6 +191,7 @@ std::vector<test::ErrorStats> runStereo(SeamShape shape, SeamStyle style) {
 void expectTargets(const std::vector<test::ErrorStats>& errors, const std::string& label) {
   ASSERT_FALSE(errors.empty()) << label;
   for (const auto& e : errors) {
+    std::printf("%s: %zu points, rms %.3f mm, max %.3f mm\n", label.c_str(), e.count, e.rms, e.max);
     EXPECT_GT(e.count, 30u) << label;
     EXPECT_LE(e.rms, 0.3) << label;
     EXPECT_LE(e.max, 1.0) << label;
@@ -211,7 +231,21 @@ TEST(Correspondence, DISABLED_PsvsKnownGaps) {
   for (SeamShape shape : {SeamShape::kStraight, SeamShape::kSquare}) {
     expectTargets(errorsOf(runPsvs({shape, SeamStyle::kStepEdge}, false)), "psvs step " + toString(shape));
   }
-  expectTargets(errorsOf(runPsvs({SeamShape::kTJunction, SeamStyle::kDarkLine}, false)), "psvs tjunction");
+  // Bar and stem are one edge: a click on either gives both branches, measured against both
+  // seams. The output points are within the targets (0.15 mm RMS), but the bar, 8 deg from the
+  // scanlines, has no direct match and is not covered (the stem is).
+  const auto tjunction = runPsvs({SeamShape::kTJunction, SeamStyle::kDarkLine}, false);
+  expectTargets(errorsOf(tjunction), "psvs line tjunction");
+  SynthesisOptions options;
+  options.rig = SynthRig::kPsvs;
+  options.scene.shape = SeamShape::kTJunction;
+  const SynthesizedScene scene = synthesize(options);
+  ASSERT_FALSE(tjunction.empty());
+  for (const auto& seam : scene.ground_truth.seams) {
+    const double coverage = coverageOf(seam, tjunction.front().points);
+    std::printf("psvs line tjunction: seam %d covered %.0f %%\n", seam.id, 100 * coverage);
+    EXPECT_GE(coverage, 0.9) << "seam " << seam.id;
+  }
 }
 
 TEST(Correspondence, ErrorsAreReported) {

@@ -104,4 +104,18 @@ ErrorStats errorAgainst(const std::vector<Eigen::Vector3d>& points, const SeamGr
   return stats;
 }
 
+ErrorStats errorAgainst(const std::vector<Eigen::Vector3d>& points, const std::vector<SeamGroundTruth>& seams) {
+  ErrorStats stats;
+  double sum = 0;
+  for (const auto& p : points) {
+    double d = std::numeric_limits<double>::infinity();
+    for (const auto& seam : seams) d = std::min(d, distanceToPolyline(p, seam.points, seam.closed));
+    sum += d * d;
+    stats.max = std::max(stats.max, d);
+  }
+  stats.count = points.size();
+  stats.rms = points.empty() ? 0 : std::sqrt(sum / static_cast<double>(points.size()));
+  return stats;
+}
+
 }  // namespace seampilot::test

@@ -35,5 +35,8 @@ struct ErrorStats {
   size_t count = 0;
 };
 ErrorStats errorAgainst(const std::vector<Eigen::Vector3d>& points, const SeamGroundTruth& truth);
+// Distance to the nearest of several seams: the truth of a junction, whose branches are
+// separate ground-truth seams but one connected edge (one click picks them all).
+ErrorStats errorAgainst(const std::vector<Eigen::Vector3d>& points, const std::vector<SeamGroundTruth>& seams);
 
 }  // namespace seampilot::test
