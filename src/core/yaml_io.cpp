@@ -97,7 +97,12 @@ std::string yamlTextProblem(std::string_view text) {
     }
     const std::size_t indent = line.find_first_not_of(" \t\r");
     if (indent == std::string_view::npos || line[indent] == '#') continue;
-    const std::string_view marker = line.substr(0, 3);
+    const std::string_view marker = line.substr(indent, 3);
+    // Indented, a marker is text to YAML but not to OpenCV: '  ...- { op: median }' in a
+    // flow-mapping list hangs it (pipeline fuzz finding).
+    if (indent > 0 && (marker == "---" || marker == "...")) {
+      return detail::concat("line ", line_number, ": '", marker, "' may only start a line, at its first column");
+    }
     if (indent == 0 && (marker == "---" || marker == "...")) {
       const std::size_t rest = line.find_first_not_of(" \t\r", 3);
       if (rest != std::string_view::npos && line[rest] != '#') {

@@ -41,6 +41,9 @@ TEST(YamlPrecheck, RefusesEachPatternNamingTheLine) {
   expectRefused("%YAML:1.0\n---\na: 1\n...\nb: 2\n", "line 5: text after the end of the document");
   expectRefused("%YAML:1.0\n---\na: 1\n%YAML:1.0\n", "line 4: a '%' directive inside the document");
   expectRefused("%YAML:1.0\n a: [1]\nb,\n-", "line 3 is indented less than the first key (line 2)");
+  // Pipeline hang (session 4): an indented marker.
+  expectRefused("  - { op: mean }\n  ...- { op: median }\n  : ", "line 2: '...' may only start a line");
+  expectRefused("a:\n  --- 1\n", "line 2: '---' may only start a line");
 }
 
 TEST(YamlPrecheck, AcceptsWhatSeamPilotAndOpenCvWrite) {
