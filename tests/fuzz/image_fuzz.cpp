@@ -1,9 +1,11 @@
-// Image loading into the pipeline: readWorkflowImage (cv::imread + Pipeline::prepareInput,
-// what `path` and the GUI use) on arbitrary bytes, then prepareInput on the raw decode and a
-// short pipeline run (config/pipelines/default.yml plus a grey step) on what comes out.
-// OPENCV_IO_MAX_IMAGE_PIXELS keeps huge headers from eating the fuzzer's memory.
+// Image loading into the pipeline: readWorkflowImage (readImageFile's format check, cv::imread
+// and Pipeline::prepareInput, what `path` and the GUI use) on arbitrary bytes, then a short
+// pipeline run (config/pipelines/default.yml plus a grey step) on what comes out.
+// OPENCV_IO_MAX_IMAGE_PIXELS keeps huge headers from eating the fuzzer's memory. (Until
+// session 4 this also fed the raw bytes to cv::imdecode, a path the application does not use;
+// it found an assert in GDCM's DICOM reader, which readImageFile never reaches:
+// tests/fuzz/regressions/image/gdcm_assert_via_imdecode.)
 #include <cstdlib>
-#include <opencv2/imgcodecs.hpp>
 
 #include "fuzz_support.h"
 #include "seampilot/core/pipeline.h"
@@ -33,16 +35,5 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       if (outputs && !isBinaryImage(outputs->back())) fuzz::fail("default pipeline output is not binary");
     }
   }
-  // The in-memory path (capture, GUI drops): imdecode of every depth and channel count.
-  if (size == 0) return 0;
-  cv::Mat decoded;
-  try {
-    decoded = cv::imdecode(cv::Mat(1, static_cast<int>(size), CV_8U, const_cast<std::uint8_t*>(data)),
-                           cv::IMREAD_UNCHANGED | cv::IMREAD_ANYDEPTH);
-  } catch (const cv::Exception&) {
-    return 0;
-  }
-  if (decoded.empty()) return 0;
-  (void)Pipeline::prepareInput(decoded);
   return 0;
 }
