@@ -29,26 +29,6 @@ ImageFileFormat detectImageFileFormat(const std::string& header) {
   return ImageFileFormat::kUnknown;
 }
 
-const char* imageFileFormatName(ImageFileFormat format) {
-  switch (format) {
-    case ImageFileFormat::kPng:
-      return "PNG";
-    case ImageFileFormat::kJpeg:
-      return "JPEG";
-    case ImageFileFormat::kTiff:
-      return "TIFF";
-    case ImageFileFormat::kBmp:
-      return "BMP";
-    case ImageFileFormat::kPnm:
-      return "PNM";
-    case ImageFileFormat::kWebp:
-      return "WebP";
-    case ImageFileFormat::kUnknown:
-      break;
-  }
-  return "unknown";
-}
-
 Result<cv::Mat> readImageFile(const std::filesystem::path& file, int imread_flags) {
   const std::string name = file.string();
   std::error_code error;

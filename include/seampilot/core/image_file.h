@@ -18,7 +18,6 @@ enum class ImageFileFormat { kUnknown, kPng, kJpeg, kTiff, kBmp, kPnm, kWebp };
 
 // The format the first bytes of `header` announce (kUnknown for none of the above).
 ImageFileFormat detectImageFileFormat(const std::string& header);
-const char* imageFileFormatName(ImageFileFormat format);
 
 // The decoded image (cv::imread with `imread_flags`). Errors name the file: missing, a
 // folder, unreadable, not one of the formats above, or corrupt / truncated (OpenCV decoded
