@@ -434,8 +434,9 @@ struct ReferenceSample {
   cv::Point2d normal;
   double contrast = 0;  // across the seam at `position` (see crossContrast)
   bool steep = false;
-  bool refined = false;
-  bool on_seam = true;  // the seam's own profile is there (not a texture edge it touches)
+  bool refined = false;      // steep: the column refined along the row
+  bool row_refined = false;  // not steep: the row refined along the column
+  bool on_seam = true;       // the seam's own profile is there (not a texture edge it touches)
 };
 
 double bilinear(const cv::Mat& grey, double x, double y) {
@@ -448,6 +449,114 @@ double bilinear(const cv::Mat& grey, double x, double y) {
   };
   return (1 - fy) * ((1 - fx) * at(y0, x0) + fx * at(y0, x0 + 1)) +
          fy * ((1 - fx) * at(y0 + 1, x0) + fx * at(y0 + 1, x0 + 1));
+}
+
+// A seam running near the scanlines, as its rows over the columns near `centre`:
+// v(x) = a + b t + c t^2 with t = x - centre (least squares, one round of outlier rejection).
+struct RowCurve {
+  double centre = 0, a = 0, b = 0, c = 0, rms = 0;
+  double min_x = 0, max_x = 0;  // the columns it was fitted on
+  double at(double x) const {
+    const double t = x - centre;
+    return a + t * (b + t * c);
+  }
+  double slope(double x) const { return b + 2 * c * (x - centre); }
+};
+
+std::optional<RowCurve> fitRowCurve(const std::vector<cv::Point2d>& points, double centre, size_t min_points) {
+  constexpr double kMaxRmsPx = 0.3;
+  std::vector<unsigned char> inlier(points.size(), 1);
+  RowCurve curve;
+  curve.centre = centre;
+  for (int round = 0; round < 2; ++round) {
+    Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+    size_t used = 0;
+    curve.min_x = std::numeric_limits<double>::infinity();
+    curve.max_x = -curve.min_x;
+    for (size_t k = 0; k < points.size(); ++k) {
+      if (!inlier[k]) continue;
+      const double t = points[k].x - centre;
+      const Eigen::Vector3d row(1.0, t, t * t);
+      normal += row * row.transpose();
+      rhs += row * points[k].y;
+      curve.min_x = std::min(curve.min_x, points[k].x);
+      curve.max_x = std::max(curve.max_x, points[k].x);
+      ++used;
+    }
+    if (used < std::max<size_t>(min_points, 4)) return std::nullopt;
+    const Eigen::LDLT<Eigen::Matrix3d> solver(normal);
+    if (solver.info() != Eigen::Success) return std::nullopt;
+    const Eigen::Vector3d coefficients = solver.solve(rhs);
+    curve.a = coefficients[0];
+    curve.b = coefficients[1];
+    curve.c = coefficients[2];
+    double sum = 0;
+    for (size_t k = 0; k < points.size(); ++k) {
+      if (inlier[k]) sum += std::pow(points[k].y - curve.at(points[k].x), 2);
+    }
+    curve.rms = std::sqrt(sum / static_cast<double>(used - 3));  // used >= 4
+    bool changed = false;
+    const double limit = std::max(3.0 * curve.rms, 0.15);
+    for (size_t k = 0; k < points.size(); ++k) {
+      if (inlier[k] && std::abs(points[k].y - curve.at(points[k].x)) > limit) {
+        inlier[k] = 0;
+        changed = true;
+      }
+    }
+    if (!changed) break;
+  }
+  if (!(curve.rms <= kMaxRmsPx)) return std::nullopt;
+  return curve;
+}
+
+// Where the other view's copy of a seam running near the scanlines crosses the reference
+// sample's epipolar row. A row crossing is ill-posed there (the profile along the row is
+// long and flat), but the row of the seam is well measured along each column: fit the other
+// copy's rows over a span of columns and solve for the column where it meets the epipolar
+// row. The error of that column is the row error over the slope, so the seam must not be
+// too close to the scanlines (min_slope) and the fit averages the row errors of the span.
+std::optional<cv::Point2d> matchShallowCrossing(const cv::Mat& other_grey, const MatchGeometry& geometry, ViewRole role,
+                                                const cv::Point2d& reference, const cv::Point2d& reference_tangent,
+                                                double predicted_offset, SeamProfile profile,
+                                                const SubpixelOptions& subpixel, int half_span, double min_slope) {
+  if (std::abs(reference_tangent.x) < 1e-9) return std::nullopt;
+  const double reference_slope = reference_tangent.y / reference_tangent.x;
+  double centre = reference.x + predicted_offset;
+  std::vector<cv::Point2d> rows;
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    const double centre_row = geometry.otherRow(role, reference, centre);
+    rows.clear();
+    const int centre_column = static_cast<int>(std::lround(centre));
+    for (int column = centre_column - half_span; column <= centre_column + half_span; ++column) {
+      if (column < 0 || column >= other_grey.cols) continue;
+      const double start = centre_row + reference_slope * (column - centre);
+      const auto v = refineAlongColumn(other_grey, column, start, profile, subpixel);
+      if (v && std::abs(*v - start) <= 2.0) rows.emplace_back(column, *v);
+    }
+    const auto curve = fitRowCurve(rows, centre, static_cast<size_t>(half_span + 1));
+    if (!curve) return std::nullopt;
+    // Newton on curve(x) = epipolar row(x) (the row moves with x for a PSVS with refraction terms).
+    double x = centre, target = centre_row;
+    bool converged = false;
+    for (int iteration = 0; iteration < 6 && !converged; ++iteration) {
+      target = geometry.otherRow(role, reference, x);
+      const double slope = curve->slope(x);
+      // The same seam seen from the other view keeps its direction (within a factor).
+      if (std::abs(slope) < min_slope || slope * reference_slope <= 0 ||
+          std::abs(slope) > 2.0 * std::abs(reference_slope) || std::abs(slope) < 0.5 * std::abs(reference_slope)) {
+        return std::nullopt;
+      }
+      const double step = (curve->at(x) - target) / slope;
+      x -= step;
+      converged = std::abs(step) < 1e-4;
+      if (std::abs(x - centre) > 4.0 * half_span) return std::nullopt;
+    }
+    if (!converged) return std::nullopt;
+    if (x >= curve->min_x && x <= curve->max_x) return cv::Point2d(x, geometry.otherRow(role, reference, x));
+    centre = x;  // outside the fitted span: fit again around the solution
+  }
+  return std::nullopt;
 }
 
 // Grey-level step across a step edge at `position` along `normal` (signed: the far side
@@ -681,6 +790,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
                                   ? classifySeamProfile(images.reference_grey, seam_pixels, options.subpixel)
                                   : options.profile;
   const double min_sine = std::sin(options.min_scanline_angle_deg * M_PI / 180.0);
+  const double min_shallow_sine = std::sin(options.min_shallow_angle_deg * M_PI / 180.0);
 
   // Reference positions, refined once: across the seam along the scanline where the seam
   // is steep, vertically where it runs along the scanline.
@@ -702,11 +812,42 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         }
       } else if (auto v = refineTwice(images.reference_grey, false, p.x, p.y, profile, options.subpixel)) {
         sample.position.y = *v;
+        sample.row_refined = true;
       }
       sample.contrast = crossContrast(images.reference_grey, sample.position, sample.normal, profile);
     }
   }
   markOffSeamSamples(reference);
+  // Where the seam runs near the scanlines its match is the row error over the slope: the
+  // reference rows are smoothed by the same local curve the other view's copy is fitted with.
+  {
+    std::vector<cv::Point2d> rows;
+    for (size_t k = 0; k < ordered.size(); ++k) {
+      const long n = static_cast<long>(reference[k].size());
+      std::vector<double> smoothed_rows(static_cast<size_t>(n), std::numeric_limits<double>::quiet_NaN());
+      for (long i = 0; i < n; ++i) {
+        const ReferenceSample& sample = reference[k][static_cast<size_t>(i)];
+        if (sample.steep || !sample.row_refined || !sample.on_seam) continue;
+        rows.clear();
+        for (long j = i - options.shallow_half_span; j <= i + options.shallow_half_span; ++j) {
+          long index = j;
+          if (ordered[k].closed) index = ((j % n) + n) % n;
+          if (index < 0 || index >= n) continue;
+          const ReferenceSample& neighbour = reference[k][static_cast<size_t>(index)];
+          if (!neighbour.steep && neighbour.row_refined && neighbour.on_seam) rows.push_back(neighbour.position);
+        }
+        if (const auto curve =
+                fitRowCurve(rows, sample.position.x, static_cast<size_t>(options.shallow_half_span + 1))) {
+          smoothed_rows[static_cast<size_t>(i)] = curve->at(sample.position.x);
+        }
+      }
+      for (long i = 0; i < n; ++i) {
+        if (std::isfinite(smoothed_rows[static_cast<size_t>(i)])) {
+          reference[k][static_cast<size_t>(i)].position.y = smoothed_rows[static_cast<size_t>(i)];
+        }
+      }
+    }
+  }
 
   // 4. Sub-pixel measurement in the other view for one candidate; the candidate whose
   // copy gives the most consistent row matches wins (a wrong seed offset re-attributes
@@ -714,6 +855,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
   struct Measurement {
     std::vector<std::vector<MatchedPoint>> points;
     std::vector<std::vector<bool>> measured;
+    std::vector<std::vector<bool>> shallow;  // measured along the columns (matchShallowCrossing)
     size_t measured_total = 0;
     ViewRole role = ViewRole::kLeft;
   };
@@ -747,7 +889,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     for (size_t k = 0; k < ordered.size(); ++k) {
       const size_t n = ordered[k].pixels.size();
       std::vector<MatchedPoint> points(n);
-      std::vector<bool> measured(n, false);
+      std::vector<bool> measured(n, false), shallow(n, false);
       // The offsets of the last few measurements along the seam: their median steers the
       // choice between crossings, so one stray measurement does not pull the next ones off.
       std::array<double, 5> recent_offsets{};
@@ -758,14 +900,8 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         point.reference = sample.position;
         point.measured_offset = std::numeric_limits<double>::quiet_NaN();
         point.interpolated = true;
-        if (!sample.steep || !sample.refined || !sample.on_seam) continue;
-        const int row = ordered[k].pixels[i].y;
-        const int index = row - other_edges.first_row;
-        if (index < 0 || index >= static_cast<int>(row_count)) continue;
-        const int first = row_start[static_cast<size_t>(index)], last = row_start[static_cast<size_t>(index) + 1];
-        if (first == last) continue;
-        // The other-view pixel attributed to this crossing (offset consistent with its own
-        // propagated offset), nearest the previous measurement along the seam.
+        if (!sample.on_seam) continue;
+        // The median of the recent offsets along the seam.
         double previous_offset = std::numeric_limits<double>::quiet_NaN();
         if (recent_count > 0) {
           std::array<double, 5> sorted = recent_offsets;
@@ -773,6 +909,38 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
           std::nth_element(sorted.begin(), sorted.begin() + used / 2, sorted.begin() + used);
           previous_offset = sorted[used / 2];
         }
+        if (!sample.steep) {
+          if (!sample.row_refined || std::abs(sample.normal.x) < min_shallow_sine) continue;
+          const cv::Point2d tangent(sample.normal.y, -sample.normal.x);
+          const auto other = matchShallowCrossing(images.other_grey, geometry, m.role, sample.position, tangent,
+                                                  std::isfinite(previous_offset) ? previous_offset : candidate.offset,
+                                                  profile, options.subpixel, options.shallow_half_span,
+                                                  std::tan(options.min_shallow_angle_deg * M_PI / 180.0));
+          if (!other) continue;
+          const double offset = other->x - sample.position.x;
+          // The crossing must be this seam's copy: near the recent offsets when there are
+          // some, else inside the rig's range.
+          if (std::isfinite(previous_offset) ? std::abs(offset - previous_offset) > 4.0
+                                             : std::abs(offset - candidate.offset) > 2.0 * options.shallow_half_span) {
+            continue;
+          }
+          point.measured_offset = offset;
+          point.other = *other;
+          point.interpolated = false;
+          measured[i] = true;
+          shallow[i] = true;
+          recent_offsets[recent_count++ % recent_offsets.size()] = point.measured_offset;
+          ++m.measured_total;
+          continue;
+        }
+        if (!sample.refined) continue;
+        const int row = ordered[k].pixels[i].y;
+        const int index = row - other_edges.first_row;
+        if (index < 0 || index >= static_cast<int>(row_count)) continue;
+        const int first = row_start[static_cast<size_t>(index)], last = row_start[static_cast<size_t>(index) + 1];
+        if (first == last) continue;
+        // The other-view pixel attributed to this crossing (offset consistent with its own
+        // propagated offset), nearest the previous measurement along the seam.
         const PropagatedPixel* best = nullptr;
         double best_score = std::numeric_limits<double>::infinity(), best_consistency = 0;
         for (int j = first; j < last; ++j) {
@@ -811,6 +979,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
       }
       m.points.push_back(std::move(points));
       m.measured.push_back(std::move(measured));
+      m.shallow.push_back(std::move(shallow));
     }
     return m;
   };
@@ -837,13 +1006,22 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     const size_t n = polyline.pixels.size();
     const std::vector<MatchedPoint>& points = chosen.points[k];
     const std::vector<bool>& measured = chosen.measured[k];
-    std::vector<size_t> measured_index;
+    const std::vector<bool>& shallow = chosen.shallow[k];
+    // In a PSVS complex image a column profile also carries the other view's texture, which
+    // differs between the two copies, and the slope amplifies it: the shallow measurements
+    // of the square's near-horizontal sides scatter by +-0.6 px where a plane through the
+    // steep sides is exact. There they only fill what the steep ones leave uncovered; with
+    // two cameras both views see the same texture and they are measurements like the others.
+    const bool shallow_as_fallback = geometry.sharedImage();
+    std::vector<size_t> all_index, primary_index;
     for (size_t i = 0; i < n; ++i) {
-      if (measured[i]) measured_index.push_back(i);
+      if (!measured[i]) continue;
+      all_index.push_back(i);
+      if (!(shallow_as_fallback && shallow[i])) primary_index.push_back(i);
     }
     std::vector<MatchedPoint> kept;
     kept.reserve(n);
-    if (!measured_index.empty()) {
+    if (!all_index.empty()) {
       std::vector<cv::Point2d> positions;
       std::vector<double> offsets;
       FitScratch fit_scratch;
@@ -853,20 +1031,18 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         if (polyline.closed) d = std::min(d, period - d);
         return d;
       };
-      for (size_t i = 0; i < n; ++i) {
-        if (!reference[k][i].on_seam) {  // never output: counted with the dropped points
-          ++result.dropped_points;
-          continue;
-        }
-        // Nearest measured points: up to fit_half_window on each side along the seam.
+      // The local fit at point i from the measured points of `index`, up to fit_half_window
+      // on each side along the seam; empty when the nearest is too far.
+      auto fitFrom = [&](size_t i, const std::vector<size_t>& index, long& nearest) -> std::optional<LocalFit> {
         positions.clear();
         offsets.clear();
-        const auto mid = std::lower_bound(measured_index.begin(), measured_index.end(), i);
-        const long m = static_cast<long>(measured_index.size());
-        const long start = mid - measured_index.begin();
-        long nearest = std::numeric_limits<long>::max();
+        nearest = std::numeric_limits<long>::max();
+        if (index.empty()) return std::nullopt;
+        const auto mid = std::lower_bound(index.begin(), index.end(), i);
+        const long m = static_cast<long>(index.size());
+        const long start = mid - index.begin();
         auto take = [&](long k) {
-          const size_t j = measured_index[static_cast<size_t>(((k % m) + m) % m)];
+          const size_t j = index[static_cast<size_t>(((k % m) + m) % m)];
           positions.push_back(points[j].reference);
           offsets.push_back(points[j].measured_offset);
           nearest = std::min(nearest, index_distance(i, j));
@@ -883,22 +1059,40 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         const bool has_after = polyline.closed || start < m;
         const double allowed =
             (has_before && has_after) ? options.max_interpolation_gap_px : options.max_extrapolation_px;
-        if (nearest > allowed) {
-          ++result.dropped_points;
-          continue;
-        }
+        if (nearest > allowed) return std::nullopt;
         const LocalFit fit = fitOffset(positions, offsets, points[i].reference, fit_scratch);
-        if (!fit.ok) {
+        if (!fit.ok) return std::nullopt;
+        return fit;
+      };
+      for (size_t i = 0; i < n; ++i) {
+        if (!reference[k][i].on_seam) {  // never output: counted with the dropped points
           ++result.dropped_points;
           continue;
         }
+        long nearest = 0;
+        bool used_all = primary_index.size() == all_index.size();
+        auto maybe_fit = fitFrom(i, primary_index, nearest);
+        if (!maybe_fit && !used_all) {
+          maybe_fit = fitFrom(i, all_index, nearest);
+          used_all = true;
+        }
+        if (!maybe_fit) {
+          ++result.dropped_points;
+          continue;
+        }
+        const LocalFit& fit = *maybe_fit;
+        const bool measured_here = measured[i] && (used_all || !shallow[i]);
         MatchedPoint point = points[i];
+        if (!measured_here) {  // a shallow measurement the fit did not use
+          point.interpolated = true;
+          point.measured_offset = std::numeric_limits<double>::quiet_NaN();
+        }
         point.offset = fit.offset;
         point.sigma_offset_px = std::max(fit.sigma, 0.01);
-        point.fit_residual_px = measured[i] ? std::abs(point.measured_offset - fit.offset) : fit.rms;
+        point.fit_residual_px = measured_here ? std::abs(point.measured_offset - fit.offset) : fit.rms;
         const double other_u = point.reference.x + fit.offset;
         point.other = {other_u, geometry.otherRow(role, point.reference, other_u)};
-        point.confidence = (measured[i] ? 1.0 : 0.6) * std::exp(-point.fit_residual_px / 0.5) *
+        point.confidence = (measured_here ? 1.0 : 0.6) * std::exp(-point.fit_residual_px / 0.5) *
                            std::exp(-std::max(0.0, static_cast<double>(nearest) - 1.0) / options.max_extrapolation_px);
         // A fitted offset outside the rig's range is a point outside the depth range: not
         // this seam's copy (or a fit gone astray). Counted, never output.

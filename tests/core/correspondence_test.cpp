@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/imgproc.hpp>
+#include <optional>
 
 #include "scene_fixtures.h"
 #include "seampilot/core/rectification.h"
@@ -134,7 +135,8 @@ TEST(Correspondence, PsvsWithRefractionTerms) {
   }
 }
 
-std::vector<test::ErrorStats> runStereo(SeamShape shape, SeamStyle style) {
+std::vector<test::ErrorStats> runStereo(SeamShape shape, SeamStyle style, std::optional<double> spin_deg = {},
+                                        std::vector<SeamCorrespondence>* correspondences = nullptr) {
   std::vector<test::ErrorStats> errors;
   {
     {
@@ -142,6 +144,7 @@ std::vector<test::ErrorStats> runStereo(SeamShape shape, SeamStyle style) {
       options.rig = SynthRig::kStereo;
       options.scene.shape = shape;
       options.scene.style = style;
+      if (spin_deg) options.scene.spin_deg = *spin_deg;
       const SynthesizedScene scene = synthesize(options);
       const StereoRectifier rectifier(*scene.stereo);
       auto pair = rectifier.rectify(toGrey8(scene.left), toGrey8(scene.right));
@@ -181,6 +184,7 @@ std::vector<test::ErrorStats> runStereo(SeamShape shape, SeamStyle style) {
         std::printf("stereo %s/%s: %zu points, rms %.3f, max %.3f, dropped %d\n", toString(shape).c_str(),
                     toString(style).c_str(), error.count, error.rms, error.max, correspondence->dropped_points);
         errors.push_back(error);
+        if (correspondences) correspondences->push_back(*correspondence);
       }
     }
   }
@@ -215,13 +219,60 @@ TEST(Correspondence, StereoMeetsTargets) {
   for (SeamShape shape : {SeamShape::kStraight, SeamShape::kArc, SeamShape::kSquare}) {
     expectTargets(runStereo(shape, SeamStyle::kDarkLine), "stereo line " + toString(shape));
   }
+  expectTargets(runStereo(SeamShape::kPolyline, SeamStyle::kStepEdge), "stereo step polyline");
+}
+
+size_t directlyMeasured(const SeamCorrespondence& correspondence) {
+  size_t direct = 0;
+  for (const auto& polyline : correspondence.polylines)
+    for (const auto& point : polyline) direct += point.interpolated ? 0 : 1;
+  return direct;
+}
+
+// A seam about 12 deg from the scanlines (the straight seam turned by 76 deg on the tilted
+// plate) has no row crossing to measure; it is measured along the columns instead (the other
+// copy's rows fitted over 17 columns, solved for the epipolar row). Not met yet: the offsets
+// are smooth (0.1 px scatter) but biased, a near-constant 0.75 mm error along the line
+// (docs/performance.md). Run with --gtest_also_run_disabled_tests.
+TEST(Correspondence, DISABLED_StereoSeamNearTheScanlinesIsMeasuredAlongTheColumns) {
+  for (SeamStyle style : {SeamStyle::kDarkLine, SeamStyle::kStepEdge}) {
+    std::vector<SeamCorrespondence> correspondences;
+    const auto errors = runStereo(SeamShape::kStraight, style, 76.0, &correspondences);
+    expectTargets(errors, "stereo shallow " + toString(style));
+    ASSERT_EQ(correspondences.size(), 1u);
+    const size_t direct = directlyMeasured(correspondences.front());
+    std::printf("stereo shallow %s: %zu of %zu points measured directly\n", toString(style).c_str(), direct,
+                correspondences.front().pointCount());
+    EXPECT_GE(static_cast<double>(direct), 0.8 * static_cast<double>(correspondences.front().pointCount()));
+  }
+}
+
+// Bar and stem are one edge: a click on either gives both branches, measured against both
+// seams. The bar runs 8 deg from the scanlines: in a PSVS complex image it is measured along
+// the columns where no steep measurement reaches (docs/seam-to-path.md), and both seams
+// are covered.
+TEST(Correspondence, PsvsTJunctionCoversBarAndStem) {
+  const auto tjunction = runPsvs({SeamShape::kTJunction, SeamStyle::kDarkLine}, false);
+  expectTargets(errorsOf(tjunction), "psvs line tjunction");
+  SynthesisOptions options;
+  options.rig = SynthRig::kPsvs;
+  options.scene.shape = SeamShape::kTJunction;
+  const SynthesizedScene scene = synthesize(options);
+  ASSERT_FALSE(tjunction.empty());
+  for (const auto& result : tjunction) {
+    for (const auto& seam : scene.ground_truth.seams) {
+      const double coverage = coverageOf(seam, result.points);
+      std::printf("psvs line tjunction: seam %d covered %.0f %%\n", seam.id, 100 * coverage);
+      EXPECT_GE(coverage, 0.9) << "seam " << seam.id;
+    }
+  }
 }
 
 // Cases that do not yet meet the targets (issue 3 stays open for them; the numbers are in
 // docs/performance.md). Run with --gtest_also_run_disabled_tests.
 TEST(Correspondence, DISABLED_StereoKnownGaps) {
   expectTargets(runStereo(SeamShape::kPolyline, SeamStyle::kDarkLine), "stereo line polyline");
-  for (SeamShape shape : {SeamShape::kStraight, SeamShape::kArc, SeamShape::kPolyline, SeamShape::kSquare}) {
+  for (SeamShape shape : {SeamShape::kStraight, SeamShape::kArc, SeamShape::kSquare}) {
     expectTargets(runStereo(shape, SeamStyle::kStepEdge), "stereo step " + toString(shape));
   }
 }
@@ -230,21 +281,6 @@ TEST(Correspondence, DISABLED_PsvsKnownGaps) {
   expectTargets(errorsOf(runPsvs({SeamShape::kSquare, SeamStyle::kDarkLine}, false)), "psvs line square");
   for (SeamShape shape : {SeamShape::kStraight, SeamShape::kSquare}) {
     expectTargets(errorsOf(runPsvs({shape, SeamStyle::kStepEdge}, false)), "psvs step " + toString(shape));
-  }
-  // Bar and stem are one edge: a click on either gives both branches, measured against both
-  // seams. The output points are within the targets (0.15 mm RMS), but the bar, 8 deg from the
-  // scanlines, has no direct match and is not covered (the stem is).
-  const auto tjunction = runPsvs({SeamShape::kTJunction, SeamStyle::kDarkLine}, false);
-  expectTargets(errorsOf(tjunction), "psvs line tjunction");
-  SynthesisOptions options;
-  options.rig = SynthRig::kPsvs;
-  options.scene.shape = SeamShape::kTJunction;
-  const SynthesizedScene scene = synthesize(options);
-  ASSERT_FALSE(tjunction.empty());
-  for (const auto& seam : scene.ground_truth.seams) {
-    const double coverage = coverageOf(seam, tjunction.front().points);
-    std::printf("psvs line tjunction: seam %d covered %.0f %%\n", seam.id, 100 * coverage);
-    EXPECT_GE(coverage, 0.9) << "seam " << seam.id;
   }
 }
 

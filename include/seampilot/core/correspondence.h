@@ -120,7 +120,9 @@ struct CorrespondenceOptions {
   int max_seeds = 20;  // 2..100 (seed 000 §3 step 6)
   SeamProfile profile = SeamProfile::kAuto;
   SubpixelOptions subpixel;
-  double min_scanline_angle_deg = 30.0;    // seam directions closer to the scanline are interpolated
+  double min_scanline_angle_deg = 30.0;    // closer to the scanline: measured along the columns
+  double min_shallow_angle_deg = 4.0;      // closer still: no measurement (interpolated)
+  int shallow_half_span = 8;               // columns on each side fitted for such a crossing
   int fit_half_window = 12;                // measured points on each side used by the local fit
   double max_extrapolation_px = 25;        // beyond the last measurement: dropped farther than this
   double max_interpolation_gap_px = 200;   // between two measurements: dropped farther than this
