@@ -10,7 +10,9 @@
 //  3. propagate the seeds along the other view's connected edge pixels, each step keeping
 //     the offset continuous, to cover the whole seam;
 //  4. refine both positions to sub-pixel along the scanline on the grey images
-//     (subpixel.h);
+//     (subpixel.h); where the seam runs within 30 deg of the scanline, along the columns
+//     instead: the other copy's rows are fitted over a span of columns and the match is
+//     where they meet the epipolar row (in a PSVS image only where no steep match reaches);
 //  5. fit the offset locally along the seam (affine in (u, v), which is exact for a planar
 //     surface, robust to outliers): this smooths the measurement and fills the points
 //     where the seam runs nearly along the scanline and has no unique match (those are
