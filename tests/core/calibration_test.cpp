@@ -8,9 +8,9 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "opencv_stereo_set.h"
 #include "seampilot/core/rig_io.h"
 #include "seampilot/core/scene_synth.h"
 #include "test_support.h"
@@ -405,32 +405,9 @@ TEST(Stereo, DegenerateInputsAreClearErrors) {
 
 // ---- The real OpenCV stereo set ----
 
-// Detection and calibration once for the whole binary (the images take ~1 s to detect).
-struct RealSet {
-  BoardSpec board;
-  std::vector<StereoView> views;
-  Result<StereoCalibration> stereo = Status::error("not run");
-};
-
+using RealSet = test::OpenCvStereoSet;
 const RealSet& realSet() {
-  static const RealSet set = [] {
-    RealSet s;
-    s.board = parseBoardSpec("chessboard:9x6:1").value();  // square units: the size is not recorded
-    const auto dir = sharedDataDir() / "opencv-samples";
-    for (int i = 1; i <= 9; ++i) {
-      char left_name[32], right_name[32];
-      std::snprintf(left_name, sizeof(left_name), "left%02d.jpg", i);
-      std::snprintf(right_name, sizeof(right_name), "right%02d.jpg", i);
-      const cv::Mat left = cv::imread((dir / left_name).string(), cv::IMREAD_GRAYSCALE);
-      const cv::Mat right = cv::imread((dir / right_name).string(), cv::IMREAD_GRAYSCALE);
-      if (left.empty() || right.empty()) continue;
-      s.views.push_back({std::string(left_name) + " | " + right_name, detectBoard(left, s.board).value(),
-                         detectBoard(right, s.board).value()});
-    }
-    s.stereo = calibrateStereo(s.board, s.views);
-    return s;
-  }();
-  return set;
+  return test::openCvStereoSet();  // square units: the size is not recorded
 }
 
 TEST(RealStereoSet, AllNinePairsDetected) {
