@@ -3,7 +3,7 @@
 include(GoogleTest)
 
 add_library(seampilot_test_support STATIC test_main.cpp test_support.cpp core/scene_fixtures.cpp
-            core/opencv_stereo_set.cpp)
+            core/opencv_stereo_set.cpp core/chessboard_grid_line.cpp)
 target_include_directories(seampilot_test_support PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(seampilot_test_support PUBLIC seampilot_core GTest::gtest GTest::gmock PRIVATE seampilot_warnings)
 target_compile_definitions(seampilot_test_support PUBLIC

@@ -18,71 +18,26 @@
 #include <string>
 #include <vector>
 
+#include "chessboard_grid_line.h"
 #include "opencv_stereo_set.h"
 #include "seampilot/core/workflow.h"
 
 namespace seampilot {
 namespace {
 
+using test::chooseGridLine;
+using test::DistanceStats;
+using test::distancesToLine;
+using test::expectedDepthSigma;
+using test::fitLine;
+using test::GridLine;
+using test::kAssumedSquareMm;
+using test::kBandCornerMarginPx;
+using test::kBandHalfWidthPx;
+using test::lengthSeenBetween;
+using test::Line3;
 using test::openCvStereoSet;
-
-struct Line3 {
-  Eigen::Vector3d point, direction;  // direction unit
-};
-
-Line3 fitLine(const std::vector<Eigen::Vector3d>& points) {
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (const auto& p : points) mean += p;
-  mean /= static_cast<double>(points.size());
-  Eigen::MatrixXd centred(3, static_cast<int>(points.size()));
-  for (size_t k = 0; k < points.size(); ++k) centred.col(static_cast<int>(k)) = points[k] - mean;
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(centred, Eigen::ComputeThinU);
-  return {mean, svd.matrixU().col(0)};
-}
-
-double distanceToLine(const Eigen::Vector3d& p, const Line3& line) {
-  const Eigen::Vector3d d = p - line.point;
-  return (d - d.dot(line.direction) * line.direction).norm();
-}
-
-struct DistanceStats {
-  double rms = 0, max = 0;
-};
-DistanceStats distancesToLine(const std::vector<Eigen::Vector3d>& points, const Line3& line) {
-  DistanceStats s;
-  for (const auto& p : points) {
-    const double d = distanceToLine(p, line);
-    s.rms += d * d;
-    s.max = std::max(s.max, d);
-  }
-  s.rms = std::sqrt(s.rms / static_cast<double>(points.size()));
-  return s;
-}
-
-// The point of `line` nearest to the ray from the origin along `ray` (the camera centre is the
-// left camera frame's origin): where the path's line is seen at a pixel.
-Eigen::Vector3d pointSeenAlongRay(const Line3& line, const Eigen::Vector3d& ray) {
-  const Eigen::Vector3d e = ray.normalized(), d = line.direction, w = line.point;
-  const double b = d.dot(e), denominator = 1.0 - b * b;
-  const double s = (b * w.dot(e) - w.dot(d)) / denominator;  // parameter along the line
-  return w + s * d;
-}
-
-// The square size is not recorded; 25 mm (a common print) lets the product's mm-scaled limits
-// (a seam of at least 1 mm, the 2 mm tangent) act at their intended scale. Figures are also
-// printed in squares.
-constexpr double kAssumedSquareMm = 25.0;
-// A working distance known to +-10 %, as an operator gives --min-depth / --max-depth.
-constexpr double kWorkingDistanceTolerance = 0.10;
-// The correspondence widens the disparity range by 3 px (correspondSeam).
-constexpr double kRangeMarginPx = 3.0;
-// Pixel error of a match, for the tolerances: the average epipolar error of OpenCV's own
-// calibration of the set (README, 0.45 px); ours reaches 0.15 px, the edge's sub-pixel
-// position adds its own error.
-constexpr double kMatchSigmaPx = 0.45;
-// Lines closer to the scanlines than this are excluded: a row error then moves the match by
-// more than 1 / tan(45 deg) = 1 times itself.
-constexpr double kMinLineAngleDeg = 45.0;
+using test::triangulatedLineCorners;
 
 // What the test measured on one pair, for the summary.
 struct PairFigures {
@@ -91,7 +46,7 @@ struct PairFigures {
   int squares = 0;
   double angle_deg = 0;
   double near_depth = 0, far_depth = 0;  // of the two end corners, from the triangulated corners
-  double sigma_depth = 0;                // expected depth error at far_depth for kMatchSigmaPx
+  double sigma_depth = 0;                // expected depth error at far_depth (expectedDepthSigma)
   double straight_rms = 0, straight_max = 0;
   double corner_line_rms = 0, corner_line_max = 0;
   double length = 0, corner_length = 0;
@@ -105,26 +60,11 @@ struct PairFigures {
   std::string whole_failure;
 };
 
-struct GridLine {
-  bool along_column = true;  // corners (k, line) for k = 0..rows-1, else (line, k)
-  int line = 0;
-  int corner_count = 0;
-  int cornerIndex(int cols, int k, int offset = 0) const {
-    return along_column ? k * cols + line + offset : (line + offset) * cols + k;
-  }
-};
-
-// Column of the image line through p0, p1 at row y.
-double columnAt(const cv::Point2d& p0, const cv::Point2d& p1, double y) {
-  return p0.x + (p1.x - p0.x) * (y - p0.y) / (p1.y - p0.y);
-}
-
-PairFigures measurePair(const StereoCalibration& calibration, const BoardSpec& board, size_t pair, const cv::Mat& left,
-                        const cv::Mat& right) {
+PairFigures measurePair(const StereoCalibration& calibration, size_t pair, const cv::Mat& left, const cv::Mat& right) {
   PairFigures figures;
   figures.name = calibration.pairs[pair].name;
+  const BoardSpec& board = calibration.board;
   const std::vector<cv::Point2f>& left_corners = calibration.left_mono.image_points[pair];
-  const std::vector<cv::Point2f>& right_corners = calibration.right_mono.image_points[pair];
 
   JobRig rig;
   rig.mode = CaptureMode::kStereo;
@@ -133,92 +73,28 @@ PairFigures measurePair(const StereoCalibration& calibration, const BoardSpec& b
   job.pipeline = SeamJob::defaultPipeline();  // a SeamJob starts with no steps
   EXPECT_TRUE(job.setInputs(rig, left, right, figures.name));
   EXPECT_TRUE(job.runPipeline());
+  const StereoRectifier& rectifier = *job.inputs().rectifier;
   auto rectified = [&](int index) { return job.viewFromInput(cv::Point2d(left_corners[static_cast<size_t>(index)])); };
 
-  // The middle line of the family that is steeper in the rectified image.
-  GridLine grid;
-  double best_angle = -1;
-  for (bool column : {true, false}) {
-    GridLine candidate{column, column ? (board.cols - 1) / 2 : (board.rows - 1) / 2, column ? board.rows : board.cols};
-    const cv::Point2d d = rectified(candidate.cornerIndex(board.cols, candidate.corner_count - 1)) -
-                          rectified(candidate.cornerIndex(board.cols, 0));
-    const double angle = std::atan2(std::abs(d.y), std::abs(d.x)) * 180.0 / CV_PI;
-    if (angle > best_angle) {
-      best_angle = angle;
-      grid = candidate;
-    }
-  }
-  figures.squares = grid.corner_count - 1;
-  figures.angle_deg = best_angle;
-  if (best_angle < kMinLineAngleDeg) {
-    figures.excluded = "every grid line is within 45 deg of the scanlines";
-    return figures;
-  }
-  const int first = grid.cornerIndex(board.cols, 0), last = grid.cornerIndex(board.cols, grid.corner_count - 1);
-  const cv::Point2d a = rectified(first), b = rectified(last);
-
-  // Depth window from the left camera's own board pose (not the stereo pair).
-  const auto board_points = board.objectPointsEigen();
-  const Isometry3& camera_from_board = calibration.left_mono.camera_from_board[pair];
-  const double z_a = (camera_from_board * board_points[static_cast<size_t>(first)]).z();
-  const double z_b = (camera_from_board * board_points[static_cast<size_t>(last)]).z();
+  const GridLine grid = chooseGridLine(calibration, pair, rectifier);
+  figures.squares = grid.squares();
+  figures.angle_deg = grid.angle_deg;
+  figures.ambiguous_squares = grid.ambiguousSquares();
+  figures.excluded = grid.excluded;
+  if (!figures.excluded.empty()) return figures;
   PathParameters parameters;
-  parameters.depth = {(1 - kWorkingDistanceTolerance) * std::min(z_a, z_b),
-                      (1 + kWorkingDistanceTolerance) * std::max(z_a, z_b)};
-
-  // The correspondence matches edges by geometry alone, so on a periodic board a neighbouring
-  // grid line is as good a match as the seam's own copy: a square's edge is only measurable
-  // when the window's disparities leave out both neighbouring lines (one square away in the
-  // image) along it. Both offsets are linear along a square, so its corners decide.
-  const StereoRectification& rectification = job.inputs().rectifier->rectification();
-  const double f_px = rectification.P1.at<double>(0, 0);
-  const double offset_times_depth = rectification.P2.at<double>(0, 3);  // u_right - u_left = this / depth
-  const double window_a = offset_times_depth / parameters.depth.min_mm;
-  const double window_b = offset_times_depth / parameters.depth.max_mm;
-  const double window_low = std::min(window_a, window_b) - kRangeMarginPx;
-  const double window_high = std::max(window_a, window_b) + kRangeMarginPx;
-  std::vector<bool> ambiguous_corner(static_cast<size_t>(grid.corner_count), false);
-  for (int side : {-1, 1}) {
-    const int neighbour = grid.line + side;
-    if (neighbour < 0 || neighbour >= (grid.along_column ? board.cols : board.rows)) continue;
-    const cv::Point2d na = rectified(grid.cornerIndex(board.cols, 0, side));
-    const cv::Point2d nb = rectified(grid.cornerIndex(board.cols, grid.corner_count - 1, side));
-    for (int k = 0; k < grid.corner_count; ++k) {
-      const int index = grid.cornerIndex(board.cols, k);
-      const cv::Point2d corner = rectified(index);
-      const double depth = (camera_from_board * board_points[static_cast<size_t>(index)]).z();
-      const double neighbour_offset = offset_times_depth / depth + (columnAt(na, nb, corner.y) - corner.x);
-      if (neighbour_offset >= window_low && neighbour_offset <= window_high) {
-        ambiguous_corner[static_cast<size_t>(k)] = true;
-      }
-    }
-  }
-  for (int k = 0; k + 1 < grid.corner_count; ++k) {
-    if (ambiguous_corner[static_cast<size_t>(k)] || ambiguous_corner[static_cast<size_t>(k) + 1]) {
-      ++figures.ambiguous_squares;
-    }
-  }
-  if (2 * figures.ambiguous_squares > figures.squares) {
-    figures.excluded = "on more than half the squares a neighbouring grid line lies inside the depth window";
-    return figures;
-  }
+  parameters.depth = grid.depth;
 
   // Ground truth: the grid line's corners, triangulated by the same rig.
-  const auto corners3 = triangulateCorners(calibration.rig, left_corners, right_corners);
-  std::vector<Eigen::Vector3d> line_corners;
-  for (int k = 0; k < grid.corner_count; ++k) {
-    line_corners.push_back(corners3[static_cast<size_t>(grid.cornerIndex(board.cols, k))]);
-  }
+  const std::vector<Eigen::Vector3d> line_corners = triangulatedLineCorners(calibration, pair, grid);
   const Line3 corner_line = fitLine(line_corners);
   figures.near_depth = std::min(line_corners.front().z(), line_corners.back().z());
   figures.far_depth = std::max(line_corners.front().z(), line_corners.back().z());
   figures.corner_length = (line_corners.back() - line_corners.front()).norm();
-  // sigma_Z = Z^2 sigma_d / (f B): the disparity error as depth error.
-  figures.sigma_depth = figures.far_depth * figures.far_depth * kMatchSigmaPx / std::abs(offset_times_depth);
+  figures.sigma_depth = expectedDepthSigma(rectifier, figures.far_depth);
 
-  // A band along the line from corner `from` to corner `to`, stopping short of both; a junction
-  // disturbs the edges for about the reach of the blur and the Sobel kernel (4 px).
-  const double margin_px = 6.0, half_width_px = 3.0;
+  // A band along the line from corner `from` to corner `to`, stopping short of both.
+  const double margin_px = kBandCornerMarginPx, half_width_px = kBandHalfWidthPx;
   auto band = [&](int from, int to) {
     const cv::Point2d p = rectified(grid.cornerIndex(board.cols, from)),
                       q = rectified(grid.cornerIndex(board.cols, to));
@@ -246,7 +122,7 @@ PairFigures measurePair(const StereoCalibration& calibration, const BoardSpec& b
   std::vector<Eigen::Vector3d> positions;
   size_t rows_total = 0, rows_matched = 0;
   for (int k = 0; k + 1 < grid.corner_count; ++k) {
-    if (ambiguous_corner[static_cast<size_t>(k)] || ambiguous_corner[static_cast<size_t>(k) + 1]) continue;
+    if (grid.ambiguous_square[static_cast<size_t>(k)]) continue;
     SeamJob square = job;
     EXPECT_TRUE(square.seams().addByPolygon(square.outputs().reference_edges, band(k, k + 1))) << figures.name;
     if (square.seams().empty()) continue;
@@ -271,16 +147,11 @@ PairFigures measurePair(const StereoCalibration& calibration, const BoardSpec& b
   const DistanceStats against_corners = distancesToLine(positions, corner_line);
   figures.corner_line_rms = against_corners.rms;
   figures.corner_line_max = against_corners.max;
-  // The path's length between the end corners: where the corners' viewing rays meet the path's
-  // line (the path itself stops short of them).
-  cv::Matx33d left_from_rectified;
-  cv::Mat(rectification.R1.t()).convertTo(cv::Mat(3, 3, CV_64F, left_from_rectified.val), CV_64F);
-  const double cx = rectification.P1.at<double>(0, 2), cy = rectification.P1.at<double>(1, 2);
-  auto ray = [&](const cv::Point2d& pixel) {
-    const cv::Vec3d e = left_from_rectified * cv::Vec3d((pixel.x - cx) / f_px, (pixel.y - cy) / f_px, 1.0);
-    return Eigen::Vector3d(e[0], e[1], e[2]);
-  };
-  figures.length = (pointSeenAlongRay(path_line, ray(b)) - pointSeenAlongRay(path_line, ray(a))).norm();
+  // The path's length between the end corners, where their viewing rays meet the path's line
+  // (the path stops short of them).
+  figures.length = lengthSeenBetween(
+      path_line, calibration.rig.left, cv::Point2d(left_corners[static_cast<size_t>(grid.cornerIndex(board.cols, 0))]),
+      cv::Point2d(left_corners[static_cast<size_t>(grid.cornerIndex(board.cols, grid.corner_count - 1))]));
 
   // 2. The whole line as one seam (one polygon, the crossing lines erased round the inner
   // corners): what the correspondence keeps of a seam whose step polarity flips at every corner.
@@ -327,7 +198,7 @@ TEST(ChessboardSeam, BoardEdgeIsStraightAndItsLengthConsistentAcrossThePairs) {
     const auto v = static_cast<size_t>(view - set.views.begin());
     const cv::Mat left = cv::imread(set.left_files[v].string(), cv::IMREAD_GRAYSCALE);
     const cv::Mat right = cv::imread(set.right_files[v].string(), cv::IMREAD_GRAYSCALE);
-    const PairFigures f = measurePair(calibration, set.board, i, left, right);
+    const PairFigures f = measurePair(calibration, i, left, right);
     if (!f.excluded.empty()) {
       std::printf("[ excluded ] %s: %s\n", f.name.c_str(), f.excluded.c_str());
       continue;
