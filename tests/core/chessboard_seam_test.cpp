@@ -229,8 +229,9 @@ TEST(ChessboardSeam, BoardEdgeIsStraightAndItsLengthConsistentAcrossThePairs) {
     EXPECT_LE(f.corner_line_max, 4 * std::sqrt(2.0) * sigma) << f.name;
     EXPECT_NEAR(f.length, f.squares * kAssumedSquareMm, 3 * std::sqrt(2.0) * sigma) << f.name;
     EXPECT_NEAR(f.length, f.corner_length, 3 * std::sqrt(2.0) * sigma) << f.name;
-    // The whole line as one seam loses rows (see the summary), but what it keeps is on the line.
-    if (f.whole_row_coverage > 0) {
+    // The whole line as one seam loses rows (see the summary), but what it keeps is on the line
+    // (where no neighbouring line is inside the window: the whole line has no squares to skip).
+    if (f.whole_row_coverage > 0 && f.ambiguous_squares == 0) {
       EXPECT_LE(f.whole_corner_line_max, 4 * std::sqrt(2.0) * sigma) << f.name;
     }
   }
