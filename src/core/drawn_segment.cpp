@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <opencv2/imgproc.hpp>
+#include <string>
 
 namespace seampilot {
 
@@ -165,33 +167,27 @@ Result<EndpointMatch> matchEndpoint(const cv::Mat& reference_grey, const cv::Mat
   return *best;
 }
 
-Result<SeamCorrespondence> correspondDrawnPolyline(const cv::Mat& reference_grey, const cv::Mat& other_grey,
-                                                   const std::vector<cv::Point2d>& vertices,
-                                                   const MatchGeometry& geometry, const EndpointMatchOptions& options) {
-  if (vertices.size() < 2) return Status::error("a drawn line needs at least two points");
-  for (size_t k = 1; k < vertices.size(); ++k) {
-    if (cv::norm(vertices[k] - vertices[k - 1]) < 1.0) {
-      return Status::error(detail::concat("points ", k, " and ", k + 1, " of the drawn line are the same pixel"));
-    }
-  }
-  const bool segment = vertices.size() == 2;
-  auto name = [&](size_t k) -> std::string {
-    if (segment) return k == 0 ? "start point " : "end point ";
-    return detail::concat("point ", k + 1, " ");
-  };
-  auto first = matchEndpoint(reference_grey, other_grey, vertices[0], geometry, options);
+namespace {
+
+// The points of a drawn shape matched in one view role (the first point's), into a one-polyline
+// correspondence; `name(k)` prefixes point k's errors.
+Result<SeamCorrespondence> correspondDrawnPoints(const cv::Mat& reference_grey, const cv::Mat& other_grey,
+                                                 const std::vector<cv::Point2d>& points,
+                                                 const std::function<std::string(size_t)>& name,
+                                                 const MatchGeometry& geometry, const EndpointMatchOptions& options) {
+  auto first = matchEndpoint(reference_grey, other_grey, points[0], geometry, options);
   if (!first) return Status::error(name(0) + first.message());
   std::vector<EndpointMatch> matches{*first};
   EndpointMatchOptions same_role = options;
   same_role.reference_role = first->role;
   EndpointMatchOptions other_role = options;
   other_role.reference_role = first->role == ViewRole::kLeft ? ViewRole::kRight : ViewRole::kLeft;
-  for (size_t k = 1; k < vertices.size(); ++k) {
-    auto match = matchEndpoint(reference_grey, other_grey, vertices[k], geometry, same_role);
+  for (size_t k = 1; k < points.size(); ++k) {
+    auto match = matchEndpoint(reference_grey, other_grey, points[k], geometry, same_role);
     if (!match) return Status::error(name(k) + match.message());
     if (!options.reference_role && geometry.sharedImage()) {
       // Drawn in the other copy, the point would score better in the other role.
-      auto alternative = matchEndpoint(reference_grey, other_grey, vertices[k], geometry, other_role);
+      auto alternative = matchEndpoint(reference_grey, other_grey, points[k], geometry, other_role);
       if (alternative && alternative->score > match->score) {
         return Status::error(
             "the drawn points match from different views of the complex image: draw all of them in the same copy");
@@ -215,6 +211,45 @@ Result<SeamCorrespondence> correspondDrawnPolyline(const cv::Mat& reference_grey
   result.polylines.push_back(std::move(polyline));
   result.seed_count = static_cast<int>(matches.size());
   result.seed_offset = first->other.x - first->reference.x;
+  return result;
+}
+
+}  // namespace
+
+Result<SeamCorrespondence> correspondDrawnPolyline(const cv::Mat& reference_grey, const cv::Mat& other_grey,
+                                                   const std::vector<cv::Point2d>& vertices,
+                                                   const MatchGeometry& geometry, const EndpointMatchOptions& options) {
+  if (vertices.size() < 2) return Status::error("a drawn line needs at least two points");
+  for (size_t k = 1; k < vertices.size(); ++k) {
+    if (cv::norm(vertices[k] - vertices[k - 1]) < 1.0) {
+      return Status::error(detail::concat("points ", k, " and ", k + 1, " of the drawn line are the same pixel"));
+    }
+  }
+  const bool segment = vertices.size() == 2;
+  auto name = [&](size_t k) -> std::string {
+    if (segment) return k == 0 ? "start point " : "end point ";
+    return detail::concat("point ", k + 1, " ");
+  };
+  return correspondDrawnPoints(reference_grey, other_grey, vertices, name, geometry, options);
+}
+
+Result<SeamCorrespondence> correspondDrawnArc(const cv::Mat& reference_grey, const cv::Mat& other_grey,
+                                              cv::Point2d start, cv::Point2d through, cv::Point2d end,
+                                              const MatchGeometry& geometry, const EndpointMatchOptions& options) {
+  const std::vector<cv::Point2d> points{start, through, end};
+  static const char* const kNames[] = {"start point ", "through point ", "end point "};
+  for (size_t a = 0; a < 3; ++a) {
+    for (size_t b = a + 1; b < 3; ++b) {
+      if (cv::norm(points[a] - points[b]) < 1.0) {
+        // Start = end would be a full circle, which three points do not define.
+        return Status::error(detail::concat("the arc's ", kNames[a], "(", points[a].x, ", ", points[a].y, ") and ",
+                                            kNames[b], "(", points[b].x, ", ", points[b].y, ") are the same pixel"));
+      }
+    }
+  }
+  auto result = correspondDrawnPoints(
+      reference_grey, other_grey, points, [](size_t k) { return std::string(kNames[k]); }, geometry, options);
+  if (result) result->shape = SeamCorrespondence::Shape::kArc;
   return result;
 }
 

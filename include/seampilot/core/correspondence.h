@@ -145,7 +145,12 @@ struct MatchedPoint {
 };
 
 struct SeamCorrespondence {
+  // kPolylines: the path runs along the polylines' points (straight between them). kArc (a
+  // drawn arc, drawn_segment.h): one polyline of three points, the arc's start, a point on it
+  // and its end; the path is the 3D circle through them (weld_path.h).
+  enum class Shape { kPolylines, kArc };
   ViewRole reference_role = ViewRole::kLeft;
+  Shape shape = Shape::kPolylines;
   std::vector<std::vector<MatchedPoint>> polylines;  // travel order (orderSeam)
   std::vector<cv::Point> other_pixels;               // the corresponding edge, by propagation
   int seed_count = 0;

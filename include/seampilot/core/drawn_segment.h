@@ -9,7 +9,8 @@
 //  - in a PSVS complex image both copies are searched (either view may be the one drawn in),
 //    the template's own position excluded, and both end points must agree on the view.
 // The result is a two-point SeamCorrespondence: computeSeamPath triangulates the two end
-// points and spaces the path's points along the 3D segment between them.
+// points and spaces the path's points along the 3D segment between them. A drawn arc is
+// matched by three of its points and built as the 3D circle through them.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -66,5 +67,18 @@ Result<SeamCorrespondence> correspondDrawnPolyline(const cv::Mat& reference_grey
                                                    const std::vector<cv::Point2d>& vertices,
                                                    const MatchGeometry& geometry,
                                                    const EndpointMatchOptions& options = {});
+
+// A drawn arc by three points on features both views show: its start, a point on the arc
+// (`through`, anywhere between the ends; the middle is best) and its end, matched as the
+// polyline's vertices are. The correspondence is marked SeamCorrespondence::Shape::kArc, its
+// one polyline holds the three points in that order, and computeSeamPath builds the 3D circle
+// through them. An arc drawn by centre and angles: its rasterised start, middle and end pixels.
+// Errors: as matchEndpoint, prefixed with "start point" / "through point" / "end point"; two
+// of the points the same pixel; the points matched from different PSVS views. Points on one
+// image line are matched (the arc's plane may pass through the camera); computeSeamPath
+// decides on their 3D positions.
+Result<SeamCorrespondence> correspondDrawnArc(const cv::Mat& reference_grey, const cv::Mat& other_grey,
+                                              cv::Point2d start, cv::Point2d through, cv::Point2d end,
+                                              const MatchGeometry& geometry, const EndpointMatchOptions& options = {});
 
 }  // namespace seampilot

@@ -2,7 +2,7 @@
 //
 //  - triangulate every matched point (PSVS eqs. 7-9 or the rectified stereo rig);
 //  - select N points equally spaced by 3D arc length over the seam's polylines (a closed
-//    seam returns to its start);
+//    seam returns to its start); a drawn arc: on the 3D circle through its three points;
 //  - orient each point: x along the path tangent, z the torch approach (default the
 //    camera's optical axis, or a fixed world direction), y = z x x; then the welder's work
 //    angle (about x) and travel angle (about y): camera_R_point = [x y z] Rx(work) Ry(travel);
@@ -61,9 +61,42 @@ struct SeamPath {
   std::vector<Eigen::Vector3d> dense_camera_points;
 };
 
+// The circle through three 3D points, travelled from `start` through `through` to `end`:
+// point(angle) = centre + radius (cos(angle) u + sin(angle) v), angle 0 at the start,
+// increasing towards the through point (through_angle) and the end (sweep, < 2 pi).
+struct CircularArc3 {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  Eigen::Vector3d u_axis = Eigen::Vector3d::UnitX();  // unit, centre to start
+  Eigen::Vector3d v_axis = Eigen::Vector3d::UnitY();  // unit, in the plane, perpendicular to u
+  double radius = 0;
+  double through_angle = 0;  // radians, in (0, sweep)
+  double sweep = 0;          // radians, in (0, 2 pi)
+  [[nodiscard]] Eigen::Vector3d pointAt(double angle) const;
+  [[nodiscard]] Eigen::Vector3d tangentAt(double angle) const;  // unit, in the direction of travel
+  [[nodiscard]] double length() const { return radius * sweep; }
+};
+
+// Below this bulge (the through point's distance from the line through start and end, over
+// the start-end distance) three points are taken as collinear: 1e-3 is 0.1 mm on a 100 mm
+// chord, below what a drawn arc's triangulated points resolve.
+inline constexpr double kMinArcBulge = 1e-3;
+
+// Errors (Status): two of the points within 1e-9 mm (or not finite); a bulge below
+// kMinArcBulge ("collinear", with the bulge).
+Result<CircularArc3> circularArcThrough(const Eigen::Vector3d& start, const Eigen::Vector3d& through,
+                                        const Eigen::Vector3d& end);
+
+// A correspondence of Shape::kArc: its three points are triangulated and the path's N points
+// are spaced equally by arc length on the 3D circle through them, from the start through the
+// middle point to the end, each oriented by the circle's tangent (x) as the straight case.
+// Collinear in 3D (a bulge below kMinArcBulge) with the through point between the ends: the
+// path is the straight segment from start to end (it differs from any arc through the three
+// points by at most the bulge); with the through point outside: an error.
+//
 // Errors (Status): N out of range, no point could be triangulated (behind the camera),
 // a seam shorter than a millimetre, world direction without hand-eye and flange,
-// hand-eye without flange (or the other way round).
+// hand-eye without flange (or the other way round); an arc: not three points, a point that
+// cannot be triangulated, collinear points with the through point outside the ends.
 Result<SeamPath> computeSeamPath(const SeamCorrespondence& correspondence, const MatchGeometry& geometry,
                                  const PathOptions& options, const std::string& camera_frame_name = "camera");
 
