@@ -1,6 +1,8 @@
 // seampilot-cli path: images -> pipeline -> picked seams -> correspondence -> weld path, through
 // the workflow the GUI runs too (core/workflow.h).
+#include <array>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -67,13 +69,16 @@ Status runPath(const PathArguments& args, std::ostream& out) {
   std::map<std::string, size_t> used_by_option;
   for (const CLI::Option* option : args.command->parse_order()) {
     const std::string name = option->get_name();
-    if (name != "--seam" && name != "--area" && name != "--line") continue;
+    if (name != "--seam" && name != "--area" && name != "--line" && name != "--arc") continue;
     const size_t index = used_by_option[name]++;
     const std::string text = option->results().at(index);
-    const bool area = name == "--area", line = name == "--line";
-    const std::vector<double> values = parseNumbers(text, area || line ? 4 : 2, name);
+    const bool area = name == "--area", line = name == "--line", arc = name == "--arc";
+    const std::vector<double> values = parseNumbers(text, arc ? 6 : area || line ? 4 : 2, name);
     SeamPick pick;
-    pick.kind = area ? SeamPick::Kind::kArea : line ? SeamPick::Kind::kLine : SeamPick::Kind::kSeed;
+    pick.kind = area   ? SeamPick::Kind::kArea
+                : line ? SeamPick::Kind::kLine
+                : arc  ? SeamPick::Kind::kArc
+                       : SeamPick::Kind::kSeed;
     pick.point = {values[0], values[1]};
     pick.click_radius = args.click_radius;
     if (area) {
@@ -84,10 +89,26 @@ Status runPath(const PathArguments& args, std::ostream& out) {
       pick.end = {values[2], values[3]};
       if (cv::norm(pick.end - pick.point) < 1.0) throw UsageError("--line " + text + ": the end points are the same");
     }
+    if (arc) {
+      pick.through = {values[2], values[3]};
+      pick.end = {values[4], values[5]};
+      const std::array<cv::Point2d, 3> points{pick.point, pick.through, pick.end};
+      for (size_t a = 0; a < 3; ++a) {
+        for (size_t b = a + 1; b < 3; ++b) {
+          if (cv::norm(points[a] - points[b]) < 1.0)
+            throw UsageError("--arc " + text + ": two of the points are the same");
+        }
+      }
+      // Twice the triangle's area: zero when the three lie on one line (no circle through them).
+      const double doubled_area = (pick.through - pick.point).cross(pick.end - pick.point);
+      if (std::abs(doubled_area) < 1.0)
+        throw UsageError("--arc " + text + ": the three points are on one line (use --line)");
+    }
     picks.push_back({pick, name, text});
   }
   if (picks.empty()) {
-    throw UsageError("pick at least one seam with --seam X,Y, --area X,Y,W,H or --line X1,Y1,X2,Y2");
+    throw UsageError(
+        "pick at least one seam with --seam X,Y, --area X,Y,W,H, --line X1,Y1,X2,Y2 or --arc X1,Y1,X2,Y2,X3,Y3");
   }
 
   PathParameters parameters;
@@ -161,7 +182,7 @@ void addPathCommand(CLI::App& app, Action& action) {
       app.add_subcommand("path",
                          "Seam to path: process the image(s) with the pipeline, pick seams, find their corresponding\n"
                          "edges (seed-based correspondence) and write the ordered 3D path (x y z yaw pitch roll).\n"
-                         "Pixels given to --seam/--area/--line are pixels of the input left or complex image.");
+                         "Pixels given to --seam/--area/--line/--arc are pixels of the input left or complex image.");
   args->command = command;
   command->add_option("--rig", args->rig, "psvs.yml (PSVS) or a folder with intrinsics.yml + extrinsics.yml")
       ->required();
@@ -178,6 +199,11 @@ void addPathCommand(CLI::App& app, Action& action) {
       ->add_option("--line",
                    "a drawn segment X1,Y1,X2,Y2 whose two end points lie on features both views show (a seam\n"
                    "end, the torch tip): matched by correlation, straight in 3D between them (repeatable)")
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  command
+      ->add_option("--arc",
+                   "a drawn arc X1,Y1,X2,Y2,X3,Y3: start, a point on the arc (the middle is best) and end, each\n"
+                   "on a feature both views show: matched by correlation, the 3D circle through them (repeatable)")
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   command->add_option("--click-radius", args->click_radius, "px around a --seam click searched for an edge")
       ->capture_default_str();

@@ -299,6 +299,15 @@ Status SeamJob::addPick(const SeamPick& pick, int* new_id) {
                         cv::Point(cvCeil(std::max(corner.x, far_corner.x)), cvCeil(std::max(corner.y, far_corner.y))));
     return seams_.addByArea(edges, area, new_id);
   }
+  if (pick.kind == SeamPick::Kind::kArc) {
+    // Through the three mapped points: a circle in the input image is not one after
+    // rectification, but only the three points are matched and built in 3D.
+    auto view_pixel = [&](const cv::Point2d& p) {
+      const cv::Point2d q = viewFromInput(p);
+      return cv::Point(cvRound(q.x), cvRound(q.y));
+    };
+    return seams_.addArcThrough(view_pixel(pick.point), view_pixel(pick.through), view_pixel(pick.end), new_id);
+  }
   if (pick.kind == SeamPick::Kind::kLine) {
     const cv::Point2d start = viewFromInput(pick.point), end = viewFromInput(pick.end);
     return seams_.addLine(cv::Point(cvRound(start.x), cvRound(start.y)), cv::Point(cvRound(end.x), cvRound(end.y)),
@@ -330,23 +339,32 @@ double distanceToPolyline(const cv::Point2d& p, const std::vector<cv::Point>& ve
 }
 
 // A drawn seam's correspondence: lines and polylines through their points; an arc (its pixels
-// leave the polyline through its points) cannot be matched point by point.
+// leave the polyline through its points) by its start, a point on it and its end.
 Result<SeamCorrespondence> correspondDrawn(const Seam& seam, const ViewImages& images, const MatchGeometry& geometry,
                                            const PathParameters& parameters) {
+  EndpointMatchOptions options;
+  // With a chosen profile the points are taken to lie on seams of that profile and are refined.
+  if (parameters.profile != SeamProfile::kAuto) options.edge_profile = parameters.profile;
   const bool straight =
       seam.vertices.size() >= 2 && std::all_of(seam.path.begin(), seam.path.end(), [&](const cv::Point& pixel) {
         return distanceToPolyline(cv::Point2d(pixel), seam.vertices) <= 1.0;
       });
-  if (!straight) {
-    return Status::error(
-        "a drawn arc has no edge in the other view and cannot be matched: draw lines between features both views "
-        "show, or pick the seam on its edge");
+  if (straight) {
+    std::vector<cv::Point2d> vertices(seam.vertices.begin(), seam.vertices.end());
+    return correspondDrawnPolyline(images.reference_grey, images.other_grey, vertices, geometry, options);
   }
-  std::vector<cv::Point2d> vertices(seam.vertices.begin(), seam.vertices.end());
-  EndpointMatchOptions options;
-  // With a chosen profile the points are taken to lie on seams of that profile and are refined.
-  if (parameters.profile != SeamProfile::kAuto) options.edge_profile = parameters.profile;
-  return correspondDrawnPolyline(images.reference_grey, images.other_grey, vertices, geometry, options);
+  // addArcThrough keeps its three points; addArc its rasterised start and end, and the middle
+  // of the pixels in drawing order is on the arc.
+  if (seam.vertices.size() == 3) {
+    return correspondDrawnArc(images.reference_grey, images.other_grey, seam.vertices[0], seam.vertices[1],
+                              seam.vertices[2], geometry, options);
+  }
+  if (seam.vertices.size() == 2 && !seam.path.empty()) {
+    return correspondDrawnArc(images.reference_grey, images.other_grey, seam.vertices[0],
+                              seam.path[seam.path.size() / 2], seam.vertices[1], geometry, options);
+  }
+  return Status::error(detail::concat("a drawn seam of ", seam.vertices.size(),
+                                      " points whose pixels leave the lines between them cannot be matched"));
 }
 
 }  // namespace

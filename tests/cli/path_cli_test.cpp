@@ -3,6 +3,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <numeric>
 #include <opencv2/imgcodecs.hpp>
@@ -14,6 +18,7 @@
 #include "seampilot/core/psvs.h"
 #include "seampilot/core/rig_io.h"
 #include "seampilot/core/scene_synth.h"
+#include "seampilot/core/weld_path.h"
 #include "test_support.h"
 
 namespace seampilot {
@@ -272,6 +277,112 @@ TEST_F(PathCli, DrawnLineBetweenSeamEndsIsStraightIn3d) {
   }
 }
 
+// A circle of the scene in 3D: centre, unit normal, radius (mm, camera frame).
+struct ArcTruth {
+  Eigen::Vector3d centre, normal;
+  double radius = 0;
+  [[nodiscard]] double distance(const Eigen::Vector3d& p) const {
+    const Eigen::Vector3d r = p - centre;
+    const double height = r.dot(normal);
+    return std::hypot(height, (r - height * normal).norm() - radius);
+  }
+};
+
+std::string arcOption(const std::array<Eigen::Vector2d, 3>& pixels) {
+  std::ostringstream text;
+  text.precision(10);
+  for (size_t k = 0; k < pixels.size(); ++k) text << (k == 0 ? "" : ",") << pixels[k].x() << "," << pixels[k].y();
+  return text.str();
+}
+
+// The written path of a drawn arc against the true circle: ends, every point on the circle,
+// equal spacing, travel from start to end. Returns the worst distance to the circle.
+double checkArcRows(const std::vector<std::array<double, 6>>& rows, const std::array<Eigen::Vector3d, 3>& truth,
+                    const ArcTruth& circle, double tolerance_mm) {
+  std::vector<Eigen::Vector3d> points;
+  for (const auto& row : rows) points.emplace_back(row[0], row[1], row[2]);
+  EXPECT_LE((points.front() - truth[0]).norm(), tolerance_mm);
+  EXPECT_LE((points.back() - truth[2]).norm(), tolerance_mm);
+  const Eigen::Vector3d u = (truth[0] - circle.centre).normalized();
+  Eigen::Vector3d v = circle.normal.cross(u);
+  if (v.dot(truth[1] - circle.centre) < 0) v = -v;
+  double worst = 0, previous_angle = -10;
+  std::vector<double> steps;
+  for (size_t i = 0; i < points.size(); ++i) {
+    worst = std::max(worst, circle.distance(points[i]));
+    const Eigen::Vector3d r = points[i] - circle.centre;
+    const double angle = std::atan2(r.dot(v), r.dot(u));
+    EXPECT_GT(angle, previous_angle) << "point " << i << " goes back";
+    previous_angle = angle;
+    if (i > 0) steps.push_back((points[i] - points[i - 1]).norm());
+  }
+  // The file has 4 decimals: a step is exact to 2e-4 mm.
+  const auto [shortest, longest] = std::minmax_element(steps.begin(), steps.end());
+  EXPECT_LE(*longest - *shortest, 2e-4);
+  EXPECT_LE(worst, tolerance_mm);
+  return worst;
+}
+
+// --arc drawn in the right copy from the butt seam's start through the middle of the arc seam
+// to the fillet's end (features both copies show; the --line test's ends): matched by
+// correlation, the path is the 3D circle through the three true points. (The arc seam's own
+// ends lie 1.1-1.3 mm off after correlation in this scene, beyond the 1 mm bound: they are
+// not used.)
+TEST_F(PathCli, DrawnArcThroughSeamPointsIsTheTrueCircleIn3d) {
+  auto rig = readPsvsRig(scene_dir_ / "psvs.yml");
+  ASSERT_TRUE(rig);
+  const PsvsModel model(*rig);
+  ASSERT_EQ(truth_.seams.size(), 3u);
+  const auto& arc_seam = truth_.seams[2];
+  const std::array<Eigen::Vector3d, 3> truth{
+      truth_.seams[0].points.front(), arc_seam.points[arc_seam.points.size() / 2], truth_.seams[1].points.back()};
+  // The true circle through them (circularArcThrough is checked on exact points to 1e-9).
+  auto true_arc = circularArcThrough(truth[0], truth[1], truth[2]);
+  ASSERT_TRUE(true_arc) << true_arc.message();
+  const ArcTruth circle{true_arc->centre, true_arc->u_axis.cross(true_arc->v_axis), true_arc->radius};
+  const std::string arc =
+      arcOption({model.project(truth[0])->right, model.project(truth[1])->right, model.project(truth[2])->right});
+  const auto out = test::tempDir() / "arc.txt";
+  const CliRun run =
+      cli({"path", "--rig", (scene_dir_ / "psvs.yml").string(), "--complex", (scene_dir_ / "complex.png").string(),
+           "--pipeline", pipelineFile(), "--arc", arc, "--points", "31", "--out", out.string()});
+  ASSERT_EQ(run.code, 0) << run.err;
+  const auto rows = readTextPath(out);
+  ASSERT_EQ(rows.size(), 31u);
+  // Correlation alone in the superimposed views, as --line: within 1 mm.
+  const double worst = checkArcRows(rows, truth, circle, 1.0);
+  std::printf("--arc (PSVS, radius %.1f mm): off the true circle %.3f mm at worst\n", true_arc->radius, worst);
+}
+
+// Two cameras: --arc takes input-left pixels, mapped onto the rectified left image as --line.
+TEST(PathCliStereoArc, DrawnArcInTheLeftImageIsTheTrueCircleIn3d) {
+  const auto scene_dir = test::tempDir() / "stereo_arc";
+  const CliRun synth = cli({"synth", "--rig", "stereo", "--shape", "arc", "--out", scene_dir.string()});
+  ASSERT_EQ(synth.code, 0) << synth.err;
+  auto truth_file = readGroundTruth(scene_dir / "ground_truth.yml");
+  ASSERT_TRUE(truth_file) << truth_file.message();
+  auto rig = readStereoRig(scene_dir);
+  ASSERT_TRUE(rig) << rig.message();
+  const auto& seam = truth_file->seams.at(0);  // 35 mm about (-25, 0) on the plate
+  const ArcTruth circle{truth_file->camera_from_plate * Eigen::Vector3d(-25, 0, 0),
+                        truth_file->camera_from_plate.linear() * Eigen::Vector3d::UnitZ(), 35.0};
+  const std::array<Eigen::Vector3d, 3> truth{seam.points.front(), seam.points[seam.points.size() / 2],
+                                             seam.points.back()};
+  for (const auto& p : truth) ASSERT_LE(circle.distance(p), 5e-3);
+  const std::string arc =
+      arcOption({rig->left.project(truth[0]), rig->left.project(truth[1]), rig->left.project(truth[2])});
+  const auto out = test::tempDir() / "stereo_arc.txt";
+  const CliRun run = cli({"path", "--rig", scene_dir.string(), "--left", (scene_dir / "left.png").string(), "--right",
+                          (scene_dir / "right.png").string(), "--pipeline", pipelineFile(), "--arc", arc, "--points",
+                          "31", "--out", out.string()});
+  ASSERT_EQ(run.code, 0) << run.err;
+  const auto rows = readTextPath(out);
+  ASSERT_EQ(rows.size(), 31u);
+  // The stereo bound of the drawn segment tests: 1 mm covers 0.25 px of disparity at 400 mm.
+  const double worst = checkArcRows(rows, truth, circle, 1.0);
+  std::printf("--arc (two cameras): off the true circle %.3f mm at worst\n", worst);
+}
+
 TEST_F(PathCli, FailuresExitWithAMessageAndWriteNothing) {
   const auto out = test::tempDir() / "path.txt";
   {
@@ -317,6 +428,11 @@ TEST_F(PathCli, FailuresExitWithAMessageAndWriteNothing) {
   expect_failure(with({{"--seam", "abc"}}), 2, "not a number");
   expect_failure(with({{"--line", "10,10,10.2,10"}}), 2, "--line 10,10,10.2,10: the end points are the same");
   expect_failure(with({{"--line", "1,200,40,300"}}), 1, "border");
+  expect_failure(with({{"--arc", "10,10,20,20"}}), 2, "--arc 10,10,20,20: expected 6 comma-separated numbers");
+  expect_failure(with({{"--arc", "10,10,20,20,30,30"}}), 2,
+                 "--arc 10,10,20,20,30,30: the three points are on one line");
+  expect_failure(with({{"--arc", "10,10,20,20,10.3,10"}}), 2, "two of the points are the same");
+  expect_failure(with({{"--arc", "3,200,100,230,200,200"}}), 1, "start point (3, 200) is within");
   expect_failure(with({{"--seam", "900,5"}}), 1, "outside");
   expect_failure(with({{"--handeye", (scene_dir_ / "handeye.yml").string()}}), 2, "go together");
   expect_failure(with({{"--rig", (test::tempDir() / "none.yml").string()}}), 1, "none.yml");
@@ -339,8 +455,9 @@ TEST_F(PathCli, FailuresExitWithAMessageAndWriteNothing) {
 TEST(PathCliUsage, HelpDocumentsEveryOption) {
   const CliRun run = cli({"path", "--help"});
   EXPECT_EQ(run.code, 0);
-  for (const char* option : {"--rig", "--complex", "--left", "--right", "--pipeline", "--seam", "--area", "--max-seeds",
-                             "--points", "--handeye", "--flange", "--out", "--format", "--overlay", "--plot3d"}) {
+  for (const char* option :
+       {"--rig", "--complex", "--left", "--right", "--pipeline", "--seam", "--area", "--line", "--arc", "--max-seeds",
+        "--points", "--handeye", "--flange", "--out", "--format", "--overlay", "--plot3d"}) {
     EXPECT_THAT(run.out, HasSubstr(option));
   }
 }

@@ -54,16 +54,20 @@ struct JobRig {
 // Reads the rig files of `files` (no images). Errors name the file.
 Result<JobRig> readJobRig(const JobFiles& files);
 
-// A seam pick as the CLI's --seam / --area / --line give it, in input-image pixels. A line is
-// drawn (it needs no edge): its end points must lie on features both views show, and are
-// matched by correlation (drawn_segment.h).
+// A seam pick as the CLI's --seam / --area / --line / --arc give it, in input-image pixels.
+// Lines and arcs are drawn (they need no edge): a line's end points, an arc's start, through
+// and end points must lie on features both views show, and are matched by correlation
+// (drawn_segment.h).
 struct SeamPick {
-  enum class Kind { kSeed, kArea, kLine };
+  enum class Kind { kSeed, kArea, kLine, kArc };
   Kind kind = Kind::kSeed;
-  cv::Point2d point;  // seed click, the area's corner, or the line's start
+  cv::Point2d point;  // seed click, the area's corner, or the line's or arc's start
   cv::Size2d size;    // area only, both > 0
   int click_radius = 8;
-  cv::Point2d end;  // line only
+  cv::Point2d end;  // line and arc
+  // Arc only: a point on the arc between start and end (last, with a default, so that the
+  // aggregate initialisations of the other kinds stay complete).
+  cv::Point2d through = {};
 };
 
 // Parameters of the correspondence and the path (seed 000 §3 steps 6-7), as the CLI options.
@@ -142,7 +146,10 @@ class SeamJob {
 
   // Correspondence of every seam, in pick order. Needs a complete pipeline and a seam. Edge
   // seams: correspondSeam. Drawn lines and polylines (straight between their points): their
-  // points matched by correlation, straight in 3D between them. Drawn arcs: an error.
+  // points matched by correlation, straight in 3D between them. Drawn arcs (a drawn seam whose
+  // pixels leave the polyline through its points by more than a pixel): start, through and
+  // end point matched (correspondDrawnArc; an arc by centre: its middle pixel), the 3D
+  // circle through them.
   Status correspond(const PathParameters& parameters, const JobProgress& progress = {});
   // Paths from the correspondences (correspond() first, with the same parameters).
   Status computePaths(const PathParameters& parameters);
