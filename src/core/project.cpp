@@ -159,7 +159,8 @@ Result<Pipeline> readPipelineSteps(const NodeReader& reader, const cv::FileNode&
 
 Result<SeamPick> readPick(const NodeReader& reader, const cv::FileNode& node, const std::string& key) {
   if (!node.isMap()) {
-    return reader.error(key, "must be a map { kind: seed|area|line, x, y[, width, height][, x2, y2], radius }");
+    return reader.error(
+        key, "must be a map { kind: seed|area|line|arc, x, y[, width, height][, x2, y2][, x3, y3], radius }");
   }
   auto kind = reader.text(node["kind"], key + ".kind");
   if (!kind) return kind.status();
@@ -170,8 +171,10 @@ Result<SeamPick> readPick(const NodeReader& reader, const cv::FileNode& node, co
     pick.kind = SeamPick::Kind::kArea;
   } else if (*kind == "line") {
     pick.kind = SeamPick::Kind::kLine;
+  } else if (*kind == "arc") {
+    pick.kind = SeamPick::Kind::kArc;
   } else {
-    return reader.error(key + ".kind", "use seed, area or line", *kind);
+    return reader.error(key + ".kind", "use seed, area, line or arc", *kind);
   }
   auto x = reader.number(node["x"], key + ".x");
   if (!x) return x.status();
@@ -187,12 +190,19 @@ Result<SeamPick> readPick(const NodeReader& reader, const cv::FileNode& node, co
     if (*height <= 0) return reader.error(key + ".height", "must be > 0", formatNumber(*height));
     pick.size = {*width, *height};
   }
-  if (pick.kind == SeamPick::Kind::kLine) {
+  if (pick.kind == SeamPick::Kind::kLine || pick.kind == SeamPick::Kind::kArc) {
     auto x2 = reader.number(node["x2"], key + ".x2");
     if (!x2) return x2.status();
     auto y2 = reader.number(node["y2"], key + ".y2");
     if (!y2) return y2.status();
     pick.end = {*x2, *y2};
+  }
+  if (pick.kind == SeamPick::Kind::kArc) {  // x3, y3: the point on the arc between its ends
+    auto x3 = reader.number(node["x3"], key + ".x3");
+    if (!x3) return x3.status();
+    auto y3 = reader.number(node["y3"], key + ".y3");
+    if (!y3) return y3.status();
+    pick.through = {*x3, *y3};
   }
   if (!node["radius"].empty()) {
     auto radius = reader.integerIn(node["radius"], key + ".radius", 0, 1000);
@@ -416,10 +426,13 @@ Status writeProjectTo(cv::FileStorage& storage, const std::filesystem::path& fil
                 << "kind"
                 << (pick.kind == SeamPick::Kind::kSeed   ? "seed"
                     : pick.kind == SeamPick::Kind::kArea ? "area"
+                    : pick.kind == SeamPick::Kind::kArc  ? "arc"
                                                          : "line");
         storage << "x" << pick.point.x << "y" << pick.point.y;
         if (pick.kind == SeamPick::Kind::kArea) storage << "width" << pick.size.width << "height" << pick.size.height;
-        if (pick.kind == SeamPick::Kind::kLine) storage << "x2" << pick.end.x << "y2" << pick.end.y;
+        if (pick.kind == SeamPick::Kind::kLine || pick.kind == SeamPick::Kind::kArc)
+          storage << "x2" << pick.end.x << "y2" << pick.end.y;
+        if (pick.kind == SeamPick::Kind::kArc) storage << "x3" << pick.through.x << "y3" << pick.through.y;
         storage << "radius" << pick.click_radius << "}";
       }
       if (!seam.vertices.empty()) writePoints(storage, "vertices", seam.vertices);
@@ -472,10 +485,10 @@ Status checkWritable(const std::filesystem::path& file, const Project& project) 
 }  // namespace
 
 bool ProjectSeam::operator==(const ProjectSeam& other) const {
-  const bool same_pick =
-      pick.has_value() == other.pick.has_value() &&
-      (!pick || (pick->kind == other.pick->kind && pick->point == other.pick->point && pick->size == other.pick->size &&
-                 pick->click_radius == other.pick->click_radius && pick->end == other.pick->end));
+  const bool same_pick = pick.has_value() == other.pick.has_value() &&
+                         (!pick || (pick->kind == other.pick->kind && pick->point == other.pick->point &&
+                                    pick->size == other.pick->size && pick->click_radius == other.pick->click_radius &&
+                                    pick->end == other.pick->end && pick->through == other.pick->through));
   return id == other.id && colour == other.colour && origin == other.origin && same_pick && pixels == other.pixels &&
          vertices == other.vertices;
 }
@@ -663,6 +676,28 @@ std::vector<ProjectSeam> projectSeamsFrom(const SeamSet& seams, const std::map<i
   return result;
 }
 
+namespace {
+
+// Three drawn points are a polyline or an arc through them; the file keeps the points (and
+// for a PSVS the pick). An arc pick says arc; else the saved pixels decide: an arc when they
+// all lie on the arc's rasterisation but not all on the polyline's.
+bool drawnAsArc(const ProjectSeam& seam, cv::Size size) {
+  if (seam.origin != Seam::Origin::Drawn || seam.vertices.size() != 3) return false;
+  if (seam.pick && seam.pick->kind == SeamPick::Kind::kArc) return true;
+  if (seam.pixels.empty()) return false;
+  SeamSet scratch(size);
+  int arc_id = 0, polyline_id = 0;
+  if (!scratch.addArcThrough(seam.vertices[0], seam.vertices[1], seam.vertices[2], &arc_id)) return false;
+  if (!scratch.addPolyline(seam.vertices, &polyline_id)) return true;
+  auto covers = [&](int id) {
+    const Seam* drawn = scratch.find(id);
+    return std::all_of(seam.pixels.begin(), seam.pixels.end(), [&](const cv::Point& p) { return drawn->contains(p); });
+  };
+  return covers(arc_id) && !covers(polyline_id);
+}
+
+}  // namespace
+
 Status restoreProjectSeams(const std::vector<ProjectSeam>& saved, SeamJob& job) {
   SeamSet& seams = job.seams();
   const cv::Size size = seams.imageSize();
@@ -692,6 +727,8 @@ Status restoreProjectSeams(const std::vector<ProjectSeam>& saved, SeamJob& job) 
       status = job.addPick(*seam.pick, &id);
     } else if (seam.vertices.size() == 2) {
       status = seams.addLine(seam.vertices[0], seam.vertices[1], &id);
+    } else if (drawnAsArc(seam, size)) {
+      status = seams.addArcThrough(seam.vertices[0], seam.vertices[1], seam.vertices[2], &id);
     } else {
       status = seams.addPolyline(seam.vertices, &id);
     }

@@ -294,11 +294,20 @@ TEST(Project, SeamsRestoreExactlyOntoAJob) {
   ASSERT_TRUE(job.seams().erase(cv::Rect(100, 240, 6, 6)));  // part of seam 1 erased
   ASSERT_TRUE(job.seams().addPolyline({{20, 20}, {60, 40}, {80, 90}}, &id));
   ASSERT_TRUE(job.seams().recolor(id, cv::Scalar(10, 20, 30)));
+  // Arcs through three points: without a pick (two cameras keep none) the saved pixels say
+  // arc, with one (PSVS) its kind does; the first partly erased.
+  ASSERT_TRUE(job.seams().addArcThrough({200, 400}, {240, 430}, {290, 405}, &id));
+  ASSERT_TRUE(job.seams().erase(cv::Rect(238, 425, 6, 10)));
+  const SeamPick arc{SeamPick::Kind::kArc, {300.5, 100}, {}, 8, {380, 120.25}, {340, 141}};
+  ASSERT_TRUE(job.seams().addArcThrough({301, 100}, {340, 141}, {380, 120}, &id));
+  picks[id] = arc;
   const auto saved = projectSeamsFrom(job.seams(), picks);
-  ASSERT_EQ(saved.size(), 3u);
+  ASSERT_EQ(saved.size(), 5u);
   EXPECT_EQ(saved[1].id, 3);
   EXPECT_TRUE(saved[1].pick.has_value());
   EXPECT_FALSE(saved[2].pick.has_value());
+  EXPECT_FALSE(saved[3].pick.has_value());
+  ASSERT_TRUE(saved[4].pick.has_value());
 
   // Through a file, onto a fresh job whose pipeline has NOT run: pixels need no edges.
   Project project;
@@ -310,6 +319,8 @@ TEST(Project, SeamsRestoreExactlyOntoAJob) {
   ASSERT_TRUE(writeProject(file, project));
   auto read = readProject(file);
   ASSERT_TRUE(read) << read.message();
+  ASSERT_EQ(read->seams.size(), saved.size());
+  EXPECT_TRUE(read->seams[4] == saved[4]) << "the arc's pick (through point) round-trips";
   SeamJob restored;
   ASSERT_TRUE(restored.loadInputs(read->files));
   Status status = restoreProjectSeams(read->seams, restored);

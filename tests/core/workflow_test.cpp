@@ -6,9 +6,15 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <array>
+#include <cmath>
+#include <cstdio>
 #include <fstream>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
+#include <optional>
 
+#include "seampilot/core/scene_synth.h"
 #include "test_support.h"
 
 namespace seampilot {
@@ -191,6 +197,91 @@ TEST(Workflow, StereoPicksAreMappedOntoTheRectifiedLeftImage) {
   ASSERT_TRUE(job.correspond({}));
   ASSERT_TRUE(job.computePaths({}));
   EXPECT_EQ(job.paths()[0].frame, "left camera (M1, OpenCV frame)");
+}
+
+// Distance of p to the circle of `radius` about `centre` in the plane of `normal`.
+double distanceToCircle(const Eigen::Vector3d& p, const Eigen::Vector3d& centre, const Eigen::Vector3d& normal,
+                        double radius) {
+  const Eigen::Vector3d r = p - centre;
+  const double height = r.dot(normal);
+  return std::hypot(height, (r - height * normal).norm() - radius);
+}
+
+// Drawn arcs are matched instead of refused: through three points (a kArc pick) and by centre
+// and angles (SeamSet::addArc: its rasterised start, middle and end pixels), on the arc
+// scene's seam (120 degrees of a 35 mm circle), drawn in the right copy.
+TEST(Workflow, DrawnArcsAreMatchedAndBuiltIn3d) {
+  SynthesisOptions options;
+  options.scene.shape = SeamShape::kArc;
+  const SynthesizedScene scene = synthesize(options);
+  JobRig rig;
+  rig.psvs = *scene.psvs;
+  SeamJob job;
+  ASSERT_TRUE(job.setInputs(rig, toGrey8(scene.complex), {}, "synthetic"));
+  job.pipeline = darkLine();
+  ASSERT_TRUE(job.runPipeline());
+  const PsvsModel model(*scene.psvs);
+  const auto& seam = scene.ground_truth.seams.at(0);
+  const std::array<Eigen::Vector3d, 3> truth{seam.points.front(), scene.scene.cameraPoint({10, 0}), seam.points.back()};
+  std::array<cv::Point2d, 3> pixels;
+  for (size_t k = 0; k < 3; ++k) {
+    const Eigen::Vector2d p = model.project(truth[k])->right;
+    pixels[k] = {p.x(), p.y()};
+  }
+  SeamPick through_pick;
+  through_pick.kind = SeamPick::Kind::kArc;
+  through_pick.point = pixels[0];
+  through_pick.through = pixels[1];
+  through_pick.end = pixels[2];
+  ASSERT_TRUE(job.addPick(through_pick));
+  // By centre and angles: the image circle through the ends and the seam point that falls on
+  // its angular middle (the image of a tilted 3D circle is no circle, so the true middle does
+  // not: 5 px off). Found along the truth polyline, to within half a pixel (a precondition).
+  auto lift = [](const cv::Point2d& p) { return Eigen::Vector3d(p.x, p.y, 0); };
+  std::optional<CircularArc3> image_circle;
+  double best_offset_px = std::numeric_limits<double>::infinity();
+  for (size_t i = seam.points.size() / 10; i < seam.points.size() * 9 / 10; ++i) {
+    const Eigen::Vector2d middle = model.project(seam.points[i])->right;
+    auto circle = circularArcThrough(lift(pixels[0]), Eigen::Vector3d(middle.x(), middle.y(), 0), lift(pixels[2]));
+    if (!circle) continue;
+    const double offset_px = circle->radius * std::abs(circle->through_angle - circle->sweep / 2);
+    if (offset_px < best_offset_px) {
+      best_offset_px = offset_px;
+      image_circle = *circle;
+    }
+  }
+  ASSERT_TRUE(image_circle.has_value());
+  ASSERT_LE(best_offset_px, 0.5);
+  const double start_deg = radToDeg(std::atan2(image_circle->u_axis.y(), image_circle->u_axis.x()));
+  // Image angles increase clockwise on screen (y down); the arc runs that way when its normal is +z.
+  const double turn = image_circle->u_axis.cross(image_circle->v_axis).z() > 0 ? 1.0 : -1.0;
+  ASSERT_TRUE(job.seams().addArc({image_circle->centre.x(), image_circle->centre.y()}, image_circle->radius, start_deg,
+                                 start_deg + turn * radToDeg(image_circle->sweep)));
+  // An arc by centre keeps its rasterised start and end only: the middle comes from its pixels.
+  ASSERT_EQ(job.seams().seams().back().vertices.size(), 2u);
+  PathParameters parameters;
+  parameters.points = 41;
+  ASSERT_TRUE(job.correspond(parameters));
+  ASSERT_TRUE(job.computePaths(parameters));
+  ASSERT_EQ(job.paths().size(), 2u);
+  const Eigen::Vector3d centre = scene.scene.cameraPoint({-25, 0});
+  const Eigen::Vector3d normal = scene.scene.camera_from_plate.linear() * Eigen::Vector3d::UnitZ();
+  for (size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(job.correspondences()[i].shape, SeamCorrespondence::Shape::kArc) << "seam " << i;
+    const SeamPath& path = job.paths()[i];
+    ASSERT_EQ(path.points.size(), 41u);
+    double worst = 0;
+    for (const PathPoint& point : path.points)
+      worst = std::max(worst, distanceToCircle(point.position, centre, normal, 35.0));
+    const double start_error = (path.points.front().position - truth[0]).norm();
+    const double end_error = (path.points.back().position - truth[2]).norm();
+    std::printf("workflow arc %s: start %.3f mm, end %.3f mm, off the circle %.3f mm\n",
+                i == 0 ? "through three points" : "by centre", start_error, end_error, worst);
+    // Whole pixels (the seam set rounds), correlation in the complex image: the drawn-point bound.
+    EXPECT_LE(start_error, 1.0);
+    EXPECT_LE(end_error, 1.0);
+    EXPECT_LE(worst, 1.0);
+  }
 }
 
 }  // namespace
