@@ -39,6 +39,9 @@ EdgePickerDock::EdgePickerDock(QWidget* parent) : QWidget(parent) {
       {PickTool::kLine, tr("Line"), QStringLiteral("L"), tr("Drag a straight seam (drawn: no edge in the other view)")},
       {PickTool::kPolyline, tr("Polyline"), QStringLiteral("P"),
        tr("Click the corners, double-click or Enter to finish, Esc to cancel")},
+      {PickTool::kArc, tr("Arc"), QStringLiteral("C"),
+       tr("Click the arc's start, a point on it and its end (each on a feature both views show); Esc to "
+          "cancel")},
       {PickTool::kErase, tr("Erase"), QStringLiteral("E"), tr("Drag a rectangle: seam pixels inside it are removed")},
       {PickTool::kPan, tr("Pan"), QStringLiteral("H"),
        tr("Drag to move the image (the middle button pans with any tool)")},

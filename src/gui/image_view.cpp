@@ -313,6 +313,19 @@ void ImageView::mousePressEvent(QMouseEvent* event) {
     polyline_.push_back(pixel);
     updatePolylinePreview(pixel);
   }
+  if (tool_ == PickTool::kArc) {
+    // Start, a point on the arc, end: a click each; a repeated click does not count.
+    if (polyline_.isEmpty() || polyline_.back() != pixel) polyline_.push_back(pixel);
+    if (polyline_.size() == 3) {
+      const QVector<QPoint> points = polyline_;
+      polyline_.clear();
+      updateArcPreview(std::nullopt);
+      pressing_ = false;
+      Q_EMIT arcDrawn(points[0], points[1], points[2]);
+    } else {
+      updateArcPreview(pixel);
+    }
+  }
   event->accept();
 }
 
@@ -335,6 +348,7 @@ void ImageView::mouseMoveEvent(QMouseEvent* event) {
     preview_item_->setPath(line);
   }
   if (tool_ == PickTool::kPolyline && !polyline_.isEmpty()) updatePolylinePreview(pixel);
+  if (tool_ == PickTool::kArc && !polyline_.isEmpty()) updateArcPreview(pixel);
   QGraphicsView::mouseMoveEvent(event);
 }
 
@@ -369,6 +383,9 @@ void ImageView::mouseReleaseEvent(QMouseEvent* event) {
       break;
     case PickTool::kPolyline:
       updatePolylinePreview(pixel);
+      break;
+    case PickTool::kArc:
+      updateArcPreview(polyline_.isEmpty() ? std::nullopt : std::optional<QPoint>(pixel));
       break;
     case PickTool::kPan:
       break;
@@ -432,6 +449,37 @@ void ImageView::updatePolylinePreview(const std::optional<QPoint>& cursor) {
       path.lineTo(p);
   }
   if (cursor && !polyline_.isEmpty()) path.lineTo(QPointF(*cursor) + QPointF(0.5, 0.5));
+  preview_item_->setPath(path);
+}
+
+void ImageView::updateArcPreview(const std::optional<QPoint>& cursor) {
+  QVector<QPoint> points = polyline_;
+  if (cursor && !points.isEmpty() && points.back() != *cursor) points.push_back(*cursor);
+  QPainterPath path;
+  const QPointF centre_of_pixel(0.5, 0.5);
+  auto lift = [](const QPoint& p) { return Eigen::Vector3d(p.x(), p.y(), 0); };
+  auto arc = points.size() == 3 ? circularArcThrough(lift(points[0]), lift(points[1]), lift(points[2]))
+                                : Result<CircularArc3>(Status::error("fewer than three points"));
+  if (arc) {
+    constexpr int kSamples = 96;
+    for (int i = 0; i <= kSamples; ++i) {
+      const Eigen::Vector3d p = arc->pointAt(arc->sweep * i / kSamples);
+      const QPointF q = QPointF(p.x(), p.y()) + centre_of_pixel;
+      if (i == 0)
+        path.moveTo(q);
+      else
+        path.lineTo(q);
+    }
+  } else {
+    // One or two points, or three on a line: the segments between them.
+    for (int i = 0; i < points.size(); ++i) {
+      const QPointF q = QPointF(points[i]) + centre_of_pixel;
+      if (i == 0)
+        path.moveTo(q);
+      else
+        path.lineTo(q);
+    }
+  }
   preview_item_->setPath(path);
 }
 

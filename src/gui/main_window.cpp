@@ -320,6 +320,7 @@ void MainWindow::connectActions() {
   connect(image_view_, &ImageView::areaSelected, this, &MainWindow::pickArea);
   connect(image_view_, &ImageView::lineDrawn, this, &MainWindow::drawLine);
   connect(image_view_, &ImageView::polylineDrawn, this, &MainWindow::drawPolyline);
+  connect(image_view_, &ImageView::arcDrawn, this, &MainWindow::drawArc);
   connect(image_view_, &ImageView::eraseSelected, this, &MainWindow::eraseArea);
   connect(image_view_, &ImageView::cursorMoved, this, &MainWindow::onCursor);
   connect(image_view_, &ImageView::filesDropped, this, &MainWindow::openFiles);
@@ -707,6 +708,27 @@ bool MainWindow::drawPolyline(const QVector<QPoint>& points) {
   for (const QPoint& p : points) vertices.emplace_back(p.x(), p.y());
   return editSeams(tr("Polyline seam (%1 points)").arg(points.size()),
                    [&](SeamSet& seams) { return seams.addPolyline(vertices); });
+}
+
+bool MainWindow::drawArc(QPoint start, QPoint through, QPoint end) {
+  SeamPick pick;
+  pick.kind = SeamPick::Kind::kArc;
+  pick.point = {static_cast<double>(start.x()), static_cast<double>(start.y())};
+  pick.through = {static_cast<double>(through.x()), static_cast<double>(through.y())};
+  pick.end = {static_cast<double>(end.x()), static_cast<double>(end.y())};
+  return editSeams(
+      tr("Arc seam from (%1, %2) through (%3, %4) to (%5, %6)")
+          .arg(start.x())
+          .arg(start.y())
+          .arg(through.x())
+          .arg(through.y())
+          .arg(end.x())
+          .arg(end.y()),
+      [&](SeamSet& seams) {
+        return seams.addArcThrough(cv::Point(start.x(), start.y()), cv::Point(through.x(), through.y()),
+                                   cv::Point(end.x(), end.y()));
+      },
+      job_.hasInputs() && job_.inputs().psvs() ? std::optional<SeamPick>(pick) : std::nullopt);
 }
 
 bool MainWindow::eraseArea(const QRect& area) {

@@ -1,6 +1,8 @@
 // The session around the workflow: undo/redo of seam and pipeline edits (keys and the undo
 // stack), project save/open round trip, recovery after a simulated crash, a bad project file
 // (a message, nothing changed), dock layout restored from QSettings, and a screenshot.
+#include <gmock/gmock.h>
+
 #include <QDir>
 #include <QDockWidget>
 #include <QElapsedTimer>
@@ -12,6 +14,7 @@
 #include <QTableWidget>
 #include <QToolButton>
 #include <QUndoStack>
+#include <algorithm>
 #include <fstream>
 
 #include "gui_test_support.h"
@@ -173,6 +176,55 @@ TEST_F(Session, ProjectSaveAndOpenReproducesTheSession) {
   const auto again = seampilot::test::tempDir() / "again.seampilot";
   ASSERT_TRUE(reopened->saveProject(qPath(again)));
   EXPECT_EQ(readText(again), saved);
+}
+
+// The arc tool (its button; key C): three clicks draw an arc through them, one undo step; the project
+// brings it back as an arc (the same pixels, not the polyline through its points).
+TEST_F(Session, ArcToolDrawsAnArcThatComesBackFromTheProject) {
+  auto window = openSample();
+  const size_t before = window->job().seams().size();
+  const int steps = window->undoStack()->count();
+  ImageView* view = window->imageView();
+  auto* arc_button = window->edgePickerDock()->findChild<QToolButton*>(QStringLiteral("toolArc"));
+  ASSERT_NE(arc_button, nullptr);
+  EXPECT_EQ(arc_button->shortcut(), QKeySequence(Qt::Key_C));
+  QTest::mouseClick(arc_button, Qt::LeftButton);
+  ASSERT_EQ(view->tool(), PickTool::kArc);
+  const std::vector<cv::Point> clicks = {{200, 400}, {240, 430}, {290, 405}};
+  for (const cv::Point& click : clicks) {
+    // As the operator-flow test clicks: at 2x, a pixel is two screen pixels wide.
+    const QPointF pixel(click.x, click.y);
+    view->actualSize();
+    view->zoomBy(2.0);
+    view->centerOn(pixel);
+    QTest::mouseClick(view->viewport(), Qt::LeftButton, Qt::NoModifier, view->viewportPointOf(pixel));
+  }
+  ASSERT_EQ(window->job().seams().size(), before + 1) << window->lastError().toStdString();
+  EXPECT_EQ(window->undoStack()->count(), steps + 1);
+  const Seam& arc = window->job().seams().seams().back();
+  EXPECT_EQ(arc.origin, Seam::Origin::Drawn);
+  EXPECT_EQ(arc.vertices, clicks);
+  // An arc, not the two chords through its points: it leaves them by more than a pixel.
+  auto distance_to_chords = [&](const cv::Point& p) {
+    double best = 1e9;
+    for (size_t k = 0; k + 1 < clicks.size(); ++k) {
+      const cv::Point2d a(clicks[k]), ab = cv::Point2d(clicks[k + 1]) - a;
+      const double t = std::clamp((cv::Point2d(p) - a).dot(ab) / ab.dot(ab), 0.0, 1.0);
+      best = std::min(best, cv::norm(a + t * ab - cv::Point2d(p)));
+    }
+    return best;
+  };
+  double farthest = 0;
+  for (const cv::Point& p : arc.pixels) farthest = std::max(farthest, distance_to_chords(p));
+  EXPECT_GT(farthest, 2.0);
+
+  const auto file = seampilot::test::tempDir() / "arc.seampilot";
+  ASSERT_TRUE(window->saveProject(qPath(file)));
+  EXPECT_THAT(readText(file), ::testing::HasSubstr("kind: arc"));
+  auto reopened = makeWindow();
+  ASSERT_TRUE(reopened->openProject(qPath(file)));
+  ASSERT_TRUE(test::waitIdle(*reopened));
+  EXPECT_EQ(seamPixels(*reopened), seamPixels(*window));
 }
 
 TEST_F(Session, BadProjectFileIsAMessageAndChangesNothing) {

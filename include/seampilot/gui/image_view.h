@@ -3,7 +3,8 @@
 // the cursor, fitToWindow() / actualSize() zoom to fit and 1:1, the middle button (or the pan
 // tool) pans. The picking tools turn mouse gestures into image-pixel signals:
 //   seed: a click; area: a dragged rectangle; line: press-drag-release; polyline: clicks, then
-//   a double-click or Enter ends it (Esc cancels); erase: a dragged rectangle.
+//   a double-click or Enter ends it (Esc cancels); arc: three clicks, its start, a point on it
+//   and its end (Esc cancels); erase: a dragged rectangle.
 // A two-camera rig also has the other (rectified right) view: the Left / Right / Both box in
 // the view's corner shows it alone or beside the left one, with each seam's matched points
 // (after the correspondence) and the path points in that view, to check the match. Picking
@@ -29,7 +30,7 @@ class QComboBox;
 
 namespace seampilot::gui {
 
-enum class PickTool { kPan, kSeed, kArea, kLine, kPolyline, kErase };
+enum class PickTool { kPan, kSeed, kArea, kLine, kPolyline, kArc, kErase };
 enum class ViewSide { kLeft, kRight, kBoth };
 
 class ImageView : public QGraphicsView {
@@ -79,6 +80,7 @@ class ImageView : public QGraphicsView {
   void areaSelected(QRect pixels);
   void lineDrawn(QPoint from, QPoint to);
   void polylineDrawn(QVector<QPoint> points);
+  void arcDrawn(QPoint start, QPoint through, QPoint end);
   void eraseSelected(QRect pixels);
   // The cursor over the image (inside = false when it left the image).
   void cursorMoved(QPoint pixel, bool inside);
@@ -101,6 +103,7 @@ class ImageView : public QGraphicsView {
   void updateRubberBand(const QPoint& current);
   void updatePolylinePreview(const std::optional<QPoint>& cursor);
   void finishPolyline();
+  void updateArcPreview(const std::optional<QPoint>& cursor);
   void layoutSides();
   [[nodiscard]] bool onLeftImage(const QPoint& pixel) const;
 

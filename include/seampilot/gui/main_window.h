@@ -102,6 +102,7 @@ class MainWindow : public QMainWindow {
   bool pickArea(const QRect& area);
   bool drawLine(QPoint from, QPoint to);
   bool drawPolyline(const QVector<QPoint>& points);
+  bool drawArc(QPoint start, QPoint through, QPoint end);
   bool eraseArea(const QRect& area);
   bool removeSeam(int seam_id);
   bool recolorSeam(int seam_id, const QColor& colour);
