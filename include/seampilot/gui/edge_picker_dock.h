@@ -1,4 +1,4 @@
-// The Edge picker dock (seed 000 §3 step 5): the picking tool (seed, area, line, polyline,
+// The Edge picker dock (seed 000 §3 step 5): the picking tool (seed, area, line, polyline, arc,
 // erase, pan), the list of seams in their colours (recolour, remove, clear) and the magnifier.
 // The dock only shows the seams and asks for edits; the main window applies them (undoable).
 #pragma once
