@@ -344,9 +344,9 @@ TEST(DrawnArc, PsvsArcMatchedByThreePointsIsTheTrueCircle) {
       const Eigen::Vector2d p = left_copy ? pixels->left : pixels->right;
       drawn[k] = {p.x(), p.y()};
     }
-    // Correlation alone (profile auto). Refined on the dark line (edge_profile) the arc's ends
-    // come out worse, not better (up to 1.4 mm: a row through the end of a line running 30
-    // degrees off the rows cuts a truncated profile), so that case is not held to a bound.
+    // Correlation alone (profile auto). Refined on the dark line (edge_profile) the points
+    // come out worse, not better (the through point 0.76 mm, an end 1.41 mm: see
+    // docs/seam-to-path.md, Known limits), so that case is not held to a bound.
     auto correspondence = correspondDrawnArc(grey, grey, drawn[0], drawn[1], drawn[2], geometry);
     ASSERT_TRUE(correspondence) << correspondence.message();
     EXPECT_EQ(correspondence->shape, SeamCorrespondence::Shape::kArc);
