@@ -434,9 +434,10 @@ struct ReferenceSample {
   cv::Point2d normal;
   double contrast = 0;  // across the seam at `position` (see crossContrast)
   bool steep = false;
-  bool refined = false;      // steep: the column refined along the row
-  bool row_refined = false;  // not steep: the row refined along the column
-  bool on_seam = true;       // the seam's own profile is there (not a texture edge it touches)
+  bool refined = false;       // steep: the column refined along the row
+  bool row_refined = false;   // not steep: the row refined along the column
+  bool row_smoothed = false;  // and smoothed with neighbours on both sides (see below)
+  bool on_seam = true;        // the seam's own profile is there (not a texture edge it touches)
 };
 
 double bilinear(const cv::Mat& grey, double x, double y) {
@@ -553,7 +554,12 @@ std::optional<cv::Point2d> matchShallowCrossing(const cv::Mat& other_grey, const
       if (std::abs(x - centre) > 4.0 * half_span) return std::nullopt;
     }
     if (!converged) return std::nullopt;
-    if (x >= curve->min_x && x <= curve->max_x) return cv::Point2d(x, geometry.otherRow(role, reference, x));
+    // Inside the fitted columns, with half a span on each side: at the copy's end the curve
+    // would be extrapolated (and the seam's profile is truncated there).
+    const double margin = 0.5 * half_span;
+    if (x >= curve->min_x + margin && x <= curve->max_x - margin) {
+      return cv::Point2d(x, geometry.otherRow(role, reference, x));
+    }
     centre = x;  // outside the fitted span: fit again around the solution
   }
   return std::nullopt;
@@ -829,13 +835,21 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         const ReferenceSample& sample = reference[k][static_cast<size_t>(i)];
         if (sample.steep || !sample.row_refined || !sample.on_seam) continue;
         rows.clear();
+        int before = 0, after = 0;
         for (long j = i - options.shallow_half_span; j <= i + options.shallow_half_span; ++j) {
           long index = j;
           if (ordered[k].closed) index = ((j % n) + n) % n;
           if (index < 0 || index >= n) continue;
           const ReferenceSample& neighbour = reference[k][static_cast<size_t>(index)];
-          if (!neighbour.steep && neighbour.row_refined && neighbour.on_seam) rows.push_back(neighbour.position);
+          if (!neighbour.steep && neighbour.row_refined && neighbour.on_seam) {
+            rows.push_back(neighbour.position);
+            before += j < i ? 1 : 0;
+            after += j > i ? 1 : 0;
+          }
         }
+        // Near the seam's end (or a corner into a steep part) the curve is one-sided: the
+        // sample keeps its own row and is not measured along the columns.
+        if (std::min(before, after) < options.shallow_half_span / 2) continue;
         if (const auto curve =
                 fitRowCurve(rows, sample.position.x, static_cast<size_t>(options.shallow_half_span + 1))) {
           smoothed_rows[static_cast<size_t>(i)] = curve->at(sample.position.x);
@@ -844,6 +858,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
       for (long i = 0; i < n; ++i) {
         if (std::isfinite(smoothed_rows[static_cast<size_t>(i)])) {
           reference[k][static_cast<size_t>(i)].position.y = smoothed_rows[static_cast<size_t>(i)];
+          reference[k][static_cast<size_t>(i)].row_smoothed = true;
         }
       }
     }
@@ -910,7 +925,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
           previous_offset = sorted[used / 2];
         }
         if (!sample.steep) {
-          if (!sample.row_refined || std::abs(sample.normal.x) < min_shallow_sine) continue;
+          if (!sample.row_smoothed || std::abs(sample.normal.x) < min_shallow_sine) continue;
           const cv::Point2d tangent(sample.normal.y, -sample.normal.x);
           const auto other = matchShallowCrossing(images.other_grey, geometry, m.role, sample.position, tangent,
                                                   std::isfinite(previous_offset) ? previous_offset : candidate.offset,
@@ -1033,7 +1048,8 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
       };
       // The local fit at point i from the measured points of `index`, up to fit_half_window
       // on each side along the seam; empty when the nearest is too far.
-      auto fitFrom = [&](size_t i, const std::vector<size_t>& index, long& nearest) -> std::optional<LocalFit> {
+      auto fitFrom = [&](size_t i, const std::vector<size_t>& index, long& nearest,
+                         long half_window) -> std::optional<LocalFit> {
         positions.clear();
         offsets.clear();
         nearest = std::numeric_limits<long>::max();
@@ -1047,7 +1063,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
           offsets.push_back(points[j].measured_offset);
           nearest = std::min(nearest, index_distance(i, j));
         };
-        const long reach = std::min<long>(options.fit_half_window, m);
+        const long reach = std::min<long>(half_window, m);
         for (long k = 0; k < reach; ++k) {
           const long forward = start + k, backward = start - 1 - k;
           if (polyline.closed || forward < m) take(forward);
@@ -1071,9 +1087,9 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         }
         long nearest = 0;
         bool used_all = primary_index.size() == all_index.size();
-        auto maybe_fit = fitFrom(i, primary_index, nearest);
+        auto maybe_fit = fitFrom(i, primary_index, nearest, options.fit_half_window);
         if (!maybe_fit && !used_all) {
-          maybe_fit = fitFrom(i, all_index, nearest);
+          maybe_fit = fitFrom(i, all_index, nearest, options.fit_half_window);
           used_all = true;
         }
         if (!maybe_fit) {
@@ -1114,16 +1130,24 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         "the seam runs along the scanlines everywhere (or its copy was not found): no unique correspondence");
   }
   // Too few direct matches: what the fit would output is extrapolation, not measurement.
-  size_t steep_samples = 0;
-  for (const auto& samples : reference)
-    for (const auto& sample : samples) steep_samples += sample.steep && sample.refined && sample.on_seam ? 1 : 0;
+  // Measurable: steep and refined along the row, or near the scanlines (not within 4 deg)
+  // and refined along the column; a seam whose rows are too ragged to fit is then refused
+  // rather than extrapolated from a few points.
+  size_t measurable_samples = 0;
+  for (const auto& samples : reference) {
+    for (const auto& sample : samples) {
+      const bool measurable =
+          sample.steep ? sample.refined : sample.row_refined && std::abs(sample.normal.x) >= min_shallow_sine;
+      measurable_samples += measurable && sample.on_seam ? 1 : 0;
+    }
+  }
   const size_t required = std::max<size_t>(
-      kMinMeasuredPoints, static_cast<size_t>(std::ceil(kMinMeasuredShare * static_cast<double>(steep_samples))));
+      kMinMeasuredPoints, static_cast<size_t>(std::ceil(kMinMeasuredShare * static_cast<double>(measurable_samples))));
   if (measured_total < required) {
     return Status::error(detail::concat("no reliable correspondence: only ", measured_total, " of the seam's ",
-                                        steep_samples, " measurable points matched the other view (need ", required,
-                                        "); is the seam's copy inside the depth range ", geometry.depthRange().min_mm,
-                                        "..", geometry.depthRange().max_mm, " mm?"));
+                                        measurable_samples, " measurable points matched the other view (need ",
+                                        required, "); is the seam's copy inside the depth range ",
+                                        geometry.depthRange().min_mm, "..", geometry.depthRange().max_mm, " mm?"));
   }
   const size_t considered = result.pointCount() + static_cast<size_t>(result.out_of_range_points);
   if (considered > 0 && result.out_of_range_points > kMaxOutOfRangeShare * static_cast<double>(considered)) {

@@ -183,8 +183,24 @@ SeamProfile classifySeamProfile(const cv::Mat& grey, const std::vector<cv::Point
   const size_t stride = std::max<size_t>(1, pixels.size() / 200);
   for (size_t i = 0; i < pixels.size(); i += stride) {
     const cv::Point p = pixels[i];
-    Profile samples;
-    if (!sampleProfile<true>(grey, p.y, p.x, options.half_window, samples)) continue;
+    // Across the seam: along the row where it is steep, along the column where it runs near
+    // the scanlines; the profile that varies more is the one across it (along the seam a
+    // profile is nearly flat, and a shallow dark line's two flanks read as a step edge).
+    Profile along_row, along_column;
+    const bool row_ok = sampleProfile<true>(grey, p.y, p.x, options.half_window, along_row);
+    const bool column_ok = sampleProfile<false>(grey, p.x, p.y, options.half_window, along_column);
+    auto range = [](const Profile& profile) {
+      double low = profile.smoothed[0], high = profile.smoothed[0];
+      for (int k = 0; k < profile.count; ++k) {
+        low = std::min<double>(low, profile.smoothed[static_cast<size_t>(k)]);
+        high = std::max<double>(high, profile.smoothed[static_cast<size_t>(k)]);
+      }
+      return high - low;
+    };
+    if (!row_ok && !column_ok) continue;
+    const Profile& samples =
+        !column_ok ? along_row
+                   : (!row_ok ? along_column : (range(along_column) > range(along_row) ? along_column : along_row));
     const int n = samples.count;
     const double left = (samples.smoothed[0] + samples.smoothed[1]) / 2;
     const double right =

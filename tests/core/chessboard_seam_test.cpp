@@ -70,7 +70,7 @@ PairFigures measurePair(const StereoCalibration& calibration, size_t pair, const
   rig.mode = CaptureMode::kStereo;
   rig.stereo = calibration.rig;
   SeamJob job;
-  job.pipeline = SeamJob::defaultPipeline();  // a SeamJob starts with no steps
+  job.pipeline = SeamJob::defaultPipeline();  // explicit: the test depends on these edges
   EXPECT_TRUE(job.setInputs(rig, left, right, figures.name));
   EXPECT_TRUE(job.runPipeline());
   const StereoRectifier& rectifier = *job.inputs().rectifier;

@@ -120,9 +120,11 @@ class SeamJob {
   // Replaces the hand-eye and flange poses of the loaded rig (both or neither).
   void setPoses(std::optional<Isometry3> flange_from_camera, std::optional<Isometry3> world_from_flange);
 
-  Pipeline pipeline;  // default: defaultPipeline()
   // gaussian 5 / 1.2 + canny 40/120, as config/pipelines/default.yml.
   static Pipeline defaultPipeline();
+  // A new job starts with the default pipeline, as the CLI without --pipeline does: an
+  // empty one would make the grey image the "edges" the operator picks on.
+  Pipeline pipeline = defaultPipeline();
 
   // Runs every step on both views. Keeps the seams (their pixels stay as picked).
   Status runPipeline(const JobProgress& progress = {});
