@@ -8,6 +8,7 @@
 #include <cstring>
 #include <limits>
 #include <numeric>
+#include <span>
 
 namespace seampilot {
 
@@ -156,14 +157,24 @@ double RectifiedStereoGeometry::depthSigma(ViewRole role, const cv::Point2d& ref
 
 namespace {
 
+// A crossing belongs to the candidate's copy when its offset is within this of the offset
+// propagated to it.
+constexpr double kMaxCrossingInconsistencyPx = 4.0;
+
+// Sorted columns per row, all rows in one array (rows by their start offsets).
 struct RowColumns {
   int first_row = 0;
-  std::vector<std::vector<int>> columns;  // sorted per row
+  std::vector<int> starts{0};  // row r holds values[starts[r] .. starts[r + 1])
+  std::vector<int> values;
 
-  const std::vector<int>* row(int y) const {
+  int rowCount() const { return static_cast<int>(starts.size()) - 1; }
+  // Empty outside the indexed rows.
+  std::span<const int> row(int y) const {
     const int index = y - first_row;
-    if (index < 0 || index >= static_cast<int>(columns.size())) return nullptr;
-    return &columns[static_cast<size_t>(index)];
+    if (index < 0 || index >= rowCount()) return {};
+    const auto begin = static_cast<size_t>(starts[static_cast<size_t>(index)]);
+    const auto end = static_cast<size_t>(starts[static_cast<size_t>(index) + 1]);
+    return {values.data() + begin, end - begin};
   }
 };
 
@@ -176,14 +187,21 @@ RowColumns indexEdges(const cv::Mat& edges, int row_begin, int row_end, int col_
   col_begin = std::max(col_begin, 0);
   col_end = std::min(col_end, edges.cols - 1);
   index.first_row = row_begin;
-  index.columns.resize(static_cast<size_t>(std::max(0, row_end - row_begin + 1)));
+  index.starts.reserve(static_cast<size_t>(std::max(0, row_end - row_begin + 1)) + 1);
   for (int y = row_begin; y <= row_end; ++y) {
     const uchar* row = edges.ptr<uchar>(y);
-    auto& out = index.columns[static_cast<size_t>(y - row_begin)];
-    const std::vector<int>* excluded = exclude ? exclude->row(y) : nullptr;
+    const std::span<const int> excluded = exclude ? exclude->row(y) : std::span<const int>();
     int x = col_begin;
     while (x <= col_end) {
-      // Edge images are sparse: skip empty 8-byte words.
+      // Edge images are sparse: skip empty 32- and 8-byte runs.
+      if (x + 32 <= col_end + 1) {
+        uint64_t words[4];
+        std::memcpy(words, row + x, sizeof words);
+        if ((words[0] | words[1] | words[2] | words[3]) == 0) {
+          x += 32;
+          continue;
+        }
+      }
       if (x + 8 <= col_end + 1) {
         uint64_t word;
         std::memcpy(&word, row + x, sizeof word);
@@ -192,9 +210,10 @@ RowColumns indexEdges(const cv::Mat& edges, int row_begin, int row_end, int col_
           continue;
         }
       }
-      if (row[x] && !(excluded && std::binary_search(excluded->begin(), excluded->end(), x))) out.push_back(x);
+      if (row[x] && !std::binary_search(excluded.begin(), excluded.end(), x)) index.values.push_back(x);
       ++x;
     }
+    index.starts.push_back(static_cast<int>(index.values.size()));
   }
   return index;
 }
@@ -207,17 +226,26 @@ RowColumns indexPixels(const std::vector<cv::Point>& pixels) {
     high = std::max(high, p.y);
   }
   index.first_row = low;
-  index.columns.resize(static_cast<size_t>(high - low + 1));
-  for (const auto& p : pixels) index.columns[static_cast<size_t>(p.y - low)].push_back(p.x);
-  for (auto& row : index.columns) {
-    std::sort(row.begin(), row.end());
-    row.erase(std::unique(row.begin(), row.end()), row.end());
+  // Counting sort by row, then each row sorted and made unique.
+  std::vector<int> counts(static_cast<size_t>(high - low + 2), 0);
+  for (const auto& p : pixels) ++counts[static_cast<size_t>(p.y - low) + 1];
+  std::partial_sum(counts.begin(), counts.end(), counts.begin());
+  std::vector<int> values(pixels.size());
+  std::vector<int> fill(counts.begin(), counts.end() - 1);
+  for (const auto& p : pixels) values[static_cast<size_t>(fill[static_cast<size_t>(p.y - low)]++)] = p.x;
+  index.starts.assign(1, 0);
+  index.values.reserve(values.size());
+  for (size_t r = 0; r + 1 < counts.size(); ++r) {
+    const auto begin = values.begin() + counts[r], end = values.begin() + counts[r + 1];
+    std::sort(begin, end);
+    index.values.insert(index.values.end(), begin, std::unique(begin, end));
+    index.starts.push_back(static_cast<int>(index.values.size()));
   }
   return index;
 }
 
 // Column of `row` nearest to `x` (row must not be empty).
-int nearestColumn(const std::vector<int>& row, double x) {
+int nearestColumn(std::span<const int> row, double x) {
   auto it = std::lower_bound(row.begin(), row.end(), static_cast<int>(std::floor(x)));
   if (it == row.end()) return row.back();
   if (it == row.begin()) return *it;
@@ -280,6 +308,7 @@ struct FitScratch {
   std::vector<unsigned char> inlier;
   std::vector<double> x1, x2;  // design columns
   std::vector<double> work;    // for medians
+  std::vector<double> residuals;
 };
 
 // Median of `values` (reordered), 0 when empty.
@@ -338,12 +367,18 @@ LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<
   // gate from the median absolute deviation, never below 2 px (the offset's own trend
   // over the window).
   auto& work = scratch.work;
-  work.assign(offsets.begin(), offsets.end());
-  const double median_offset = medianOf(work);
-  for (size_t k = 0; k < n; ++k) work[k] = std::abs(offsets[k] - median_offset);
-  const double gate = std::max(2.0, 3.0 * 1.4826 * medianOf(work));
   inlier.resize(n);
-  for (size_t k = 0; k < n; ++k) inlier[k] = std::abs(offsets[k] - median_offset) <= gate ? 1 : 0;
+  const auto [lowest, highest] = std::minmax_element(offsets.begin(), offsets.end());
+  if (*highest - *lowest <= 2.0) {
+    // Every offset is within the gate's 2 px floor of the median: no median needed.
+    std::fill(inlier.begin(), inlier.end(), 1);
+  } else {
+    work.assign(offsets.begin(), offsets.end());
+    const double median_offset = medianOf(work);
+    for (size_t k = 0; k < n; ++k) work[k] = std::abs(offsets[k] - median_offset);
+    const double gate = std::max(2.0, 3.0 * 1.4826 * medianOf(work));
+    for (size_t k = 0; k < n; ++k) inlier[k] = std::abs(offsets[k] - median_offset) <= gate ? 1 : 0;
+  }
   x1.resize(n);
   x2.resize(n);
   for (size_t k = 0; k < n; ++k) {
@@ -387,16 +422,26 @@ LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<
     fit.sigma = std::sqrt(std::max(sigma2, 1e-4) * std::max(inverse[0], 0.0));
     fit.ok = std::isfinite(fit.offset);
     // Rejection limit from the inliers' median absolute residual (robust to the outliers
-    // still in), never below 0.4 px.
-    work.clear();
+    // still in), never below 0.4 px; when every residual is within 0.4 px all are kept
+    // whatever the median, so it is not computed (the usual case).
+    auto& residuals = scratch.residuals;
+    residuals.resize(n);
+    double largest_residual = 0;
     for (size_t k = 0; k < n; ++k) {
-      if (inlier[k]) work.push_back(std::abs(offsets[k] - (beta[0] + x1[k] * beta[1] + x2[k] * beta[2])));
+      residuals[k] = std::abs(offsets[k] - (beta[0] + x1[k] * beta[1] + x2[k] * beta[2]));
+      largest_residual = std::max(largest_residual, residuals[k]);
     }
-    const double limit = std::max(3.0 * 1.4826 * medianOf(work), 0.4);
+    double limit = 0.4;
+    if (largest_residual > limit) {
+      work.clear();
+      for (size_t k = 0; k < n; ++k) {
+        if (inlier[k]) work.push_back(residuals[k]);
+      }
+      limit = std::max(3.0 * 1.4826 * medianOf(work), 0.4);
+    }
     bool changed = false;
     for (size_t k = 0; k < n; ++k) {
-      const double residual = offsets[k] - (beta[0] + x1[k] * beta[1] + x2[k] * beta[2]);
-      const unsigned char keep = std::abs(residual) <= limit ? 1 : 0;
+      const unsigned char keep = residuals[k] <= limit ? 1 : 0;
       if (keep != inlier[k]) changed = true;
       inlier[k] = keep;
     }
@@ -651,11 +696,10 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
 
   // Other-view edges in the band the seam can map to.
   const int row_margin = 3;
-  const RowColumns other_edges =
-      indexEdges(images.other_edges, seam_rows.first_row - row_margin,
-                 seam_rows.first_row + static_cast<int>(seam_rows.columns.size()) - 1 + row_margin,
-                 static_cast<int>(std::floor(min_x + global_low)), static_cast<int>(std::ceil(max_x + global_high)),
-                 geometry.sharedImage() ? &seam_rows : nullptr);
+  const RowColumns other_edges = indexEdges(
+      images.other_edges, seam_rows.first_row - row_margin, seam_rows.first_row + seam_rows.rowCount() - 1 + row_margin,
+      static_cast<int>(std::floor(min_x + global_low)), static_cast<int>(std::ceil(max_x + global_high)),
+      geometry.sharedImage() ? &seam_rows : nullptr);
 
   // 1. Histogram of offsets (seed 000 §2.2).
   const int base = static_cast<int>(std::floor(global_low));
@@ -670,10 +714,9 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
   for (const auto& polyline : ordered)
     ordered_pixels.insert(ordered_pixels.end(), polyline.pixels.begin(), polyline.pixels.end());
   for (const auto& p : ordered_pixels) {
-    const auto* row = other_edges.row(p.y);
-    if (!row) continue;
-    auto it = std::lower_bound(row->begin(), row->end(), static_cast<int>(std::floor(p.x + global_low)));
-    for (; it != row->end() && *it <= p.x + global_high; ++it) {
+    const auto row = other_edges.row(p.y);
+    auto it = std::lower_bound(row.begin(), row.end(), static_cast<int>(std::floor(p.x + global_low)));
+    for (; it != row.end() && *it <= p.x + global_high; ++it) {
       const double offset = *it - p.x;
       if (inSomeRange(offset)) ++counts[static_cast<size_t>(*it - p.x - base)];
     }
@@ -710,13 +753,22 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
   const int window_x0 = std::max(0, static_cast<int>(std::floor(min_x + global_low)) - 2);
   const int window_x1 = std::min(bounds.width - 1, static_cast<int>(std::ceil(max_x + global_high)) + 2);
   const int window_y0 = std::max(0, other_edges.first_row);
-  const int window_y1 =
-      std::min(bounds.height - 1, other_edges.first_row + static_cast<int>(other_edges.columns.size()) - 1);
+  const int window_y1 = std::min(bounds.height - 1, other_edges.first_row + other_edges.rowCount() - 1);
   if (window_x1 < window_x0 || window_y1 < window_y0) return Status::error("the offset range leaves the image");
-  auto is_edge = [&](int x, int y) {
-    const auto* row = other_edges.row(y);
-    return row && std::binary_search(row->begin(), row->end(), x);
+  // The indexed edges as a mask over the window (constant-time lookups while propagating)
+  // and one visit stamp per pixel, shared by the candidates (no clearing between them).
+  const int window_width = window_x1 - window_x0 + 1;
+  const size_t window_pixels = static_cast<size_t>(window_width) * static_cast<size_t>(window_y1 - window_y0 + 1);
+  std::vector<uchar> edge_mask(window_pixels, 0), visit_stamp(window_pixels, 0);
+  auto window_index = [&](int x, int y) {
+    return static_cast<size_t>(y - window_y0) * static_cast<size_t>(window_width) + static_cast<size_t>(x - window_x0);
   };
+  for (int y = window_y0; y <= window_y1; ++y) {
+    for (int x : other_edges.row(y)) {
+      if (x >= window_x0 && x <= window_x1) edge_mask[window_index(x, y)] = 1;
+    }
+  }
+  uchar stamp = 0;
 
   struct Candidate {
     double offset = 0;
@@ -730,21 +782,20 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     // 2. Seeds: pairs at the peak offset, spread along the seam.
     std::vector<std::pair<cv::Point, cv::Point>> pairs;
     for (const auto& p : ordered_pixels) {
-      const auto* row = other_edges.row(p.y);
-      if (!row) continue;
-      auto it = std::lower_bound(row->begin(), row->end(), static_cast<int>(std::floor(p.x + peak_offset - 1)));
-      for (; it != row->end() && *it <= p.x + peak_offset + 1; ++it) pairs.push_back({p, {*it, p.y}});
+      const auto row = other_edges.row(p.y);
+      auto it = std::lower_bound(row.begin(), row.end(), static_cast<int>(std::floor(p.x + peak_offset - 1)));
+      for (; it != row.end() && *it <= p.x + peak_offset + 1; ++it) pairs.push_back({p, {*it, p.y}});
     }
     if (pairs.empty()) return candidate;
     const size_t seed_count = std::min<size_t>(static_cast<size_t>(options.max_seeds), pairs.size());
-    cv::Mat1b visited = cv::Mat1b::zeros(window_y1 - window_y0 + 1, window_x1 - window_x0 + 1);
+    ++stamp;  // at most 8 candidates: never wraps
     auto& queue = candidate.reached;
     for (size_t k = 0; k < seed_count; ++k) {
       const auto& [ref, other] = pairs[k * pairs.size() / seed_count];
       if (other.x < window_x0 || other.x > window_x1) continue;
-      uchar& mark = visited(other.y - window_y0, other.x - window_x0);
-      if (mark) continue;
-      mark = 1;
+      uchar& mark = visit_stamp[window_index(other.x, other.y)];
+      if (mark == stamp) continue;
+      mark = stamp;
       queue.push_back({other, static_cast<double>(other.x - ref.x)});
     }
     candidate.seed_count = static_cast<int>(queue.size());
@@ -756,19 +807,19 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         for (int dx = -1; dx <= 1; ++dx) {
           const int x = pixel.x + dx, y = pixel.y + dy;
           if ((dx == 0 && dy == 0) || x < window_x0 || x > window_x1 || y < window_y0 || y > window_y1) continue;
-          uchar& mark = visited(y - window_y0, x - window_x0);
-          if (mark || !is_edge(x, y)) continue;
-          const auto* ref_row = seam_rows.row(y);
-          if (!ref_row || ref_row->empty()) continue;
-          const int ref_x = nearestColumn(*ref_row, x - offset);
+          const size_t at = window_index(x, y);
+          if (visit_stamp[at] == stamp || !edge_mask[at]) continue;
+          const auto ref_row = seam_rows.row(y);
+          if (ref_row.empty()) continue;
+          const int ref_x = nearestColumn(ref_row, x - offset);
           const double new_offset = x - ref_x;
           if (std::abs(new_offset - offset) > options.propagation_step_px + 1.0) continue;
-          mark = 1;
+          visit_stamp[at] = stamp;
           queue.push_back({{x, y}, new_offset});
         }
       }
     }
-    std::vector<uchar> row_seen(seam_rows.columns.size(), 0);
+    std::vector<uchar> row_seen(static_cast<size_t>(seam_rows.rowCount()), 0);
     for (const auto& [pixel, offset] : queue) {
       const int index = pixel.y - seam_rows.first_row;
       if (index >= 0 && index < static_cast<int>(row_seen.size())) row_seen[static_cast<size_t>(index)] = 1;
@@ -874,7 +925,11 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     size_t measured_total = 0;
     ViewRole role = ViewRole::kLeft;
   };
-  auto measure = [&](const Candidate& candidate) {
+  // Returns nothing when the candidate cannot measure more than `to_beat` points (when there
+  // is one to beat): an upper
+  // bound (every shallow sample, and every steep one whose row has a reached pixel passing
+  // the consistency test below) is counted before any sub-pixel work.
+  auto measure = [&](const Candidate& candidate, std::optional<size_t> to_beat) -> std::optional<Measurement> {
     Measurement m;
     m.role = roles.front();
     for (size_t r = 0; r < roles.size(); ++r) {
@@ -884,7 +939,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
       }
     }
     // The reached pixels grouped by row (one flat array, rows by their start offsets).
-    const size_t row_count = other_edges.columns.size();
+    const auto row_count = static_cast<size_t>(other_edges.rowCount());
     std::vector<int> row_start(row_count + 1, 0);
     for (const auto& reached : candidate.reached) {
       const int index = reached.first.y - other_edges.first_row;
@@ -901,6 +956,28 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         }
       }
     }
+    size_t bound = 0;
+    for (size_t k = 0; to_beat && k < ordered.size() && bound <= *to_beat; ++k) {
+      for (size_t i = 0; i < ordered[k].pixels.size(); ++i) {
+        const ReferenceSample& sample = reference[k][i];
+        if (!sample.on_seam) continue;
+        if (!sample.steep) {
+          bound += sample.row_smoothed && std::abs(sample.normal.x) >= min_shallow_sine ? 1 : 0;
+          continue;
+        }
+        if (!sample.refined) continue;
+        const int index = ordered[k].pixels[i].y - other_edges.first_row;
+        if (index < 0 || index >= static_cast<int>(row_count)) continue;
+        for (int j = row_start[static_cast<size_t>(index)]; j < row_start[static_cast<size_t>(index) + 1]; ++j) {
+          const PropagatedPixel& other = propagated[static_cast<size_t>(j)];
+          if (std::abs(other.x - sample.position.x - other.offset) <= kMaxCrossingInconsistencyPx) {
+            ++bound;
+            break;
+          }
+        }
+      }
+    }
+    if (to_beat && bound <= *to_beat) return std::nullopt;
     for (size_t k = 0; k < ordered.size(); ++k) {
       const size_t n = ordered[k].pixels.size();
       std::vector<MatchedPoint> points(n);
@@ -972,7 +1049,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         }
         // Only the crossing's own consistency decides whether it is this seam's copy; the
         // distance from the recent offsets just ranks the crossings of one row.
-        if (!best || best_consistency > 4.0) continue;
+        if (!best || best_consistency > kMaxCrossingInconsistencyPx) continue;
         double other_row = geometry.otherRow(m.role, sample.position, best->x);
         auto u_other = refineAtRow(images.other_grey, other_row, best->x, profile, options.subpixel);
         if (u_other) {
@@ -1002,9 +1079,10 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
   const Candidate* chosen_candidate = nullptr;
   for (const auto& candidate : candidates) {
     if (coverage_score(candidate) < 0.5 * best_coverage) continue;
-    Measurement m = measure(candidate);
-    if (!chosen_candidate || m.measured_total > chosen.measured_total) {
-      chosen = std::move(m);
+    // The first measured candidate is kept even with nothing measured (then refused below).
+    auto m = measure(candidate, chosen_candidate ? std::optional<size_t>(chosen.measured_total) : std::nullopt);
+    if (m && (!chosen_candidate || m->measured_total > chosen.measured_total)) {
+      chosen = std::move(*m);
       chosen_candidate = &candidate;
     }
   }
