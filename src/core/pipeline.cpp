@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <fstream>
 #include <iterator>
 #include <list>
@@ -146,19 +147,30 @@ Status runMorphology(const StepContext& context, const cv::Mat& in, cv::Mat& out
 }  // namespace
 
 // Zhang-Suen thinning (Zhang & Suen 1984, as cv::ximgproc::thinning THINNING_ZHANGSUEN) on a
-// zero-padded copy, so pixels on the image border thin too. Only contour pixels are visited:
-// each sub-iteration looks at the current candidates instead of the whole image.
+// zero-padded copy, so pixels on the image border thin too. Only pixels whose neighbourhood
+// changed are looked at again: each sub-iteration has its own list, a pixel leaves it once
+// found not deletable there and comes back when a neighbour is deleted (the result is the
+// whole-image algorithm's, tests/core/pipeline_test.cpp checks it against one).
 void zhangSuenThin(const cv::Mat& binary, cv::Mat& out) {
   const int rows = binary.rows;
   const int cols = binary.cols;
   const int stride = cols + 2;
-  thread_local std::vector<std::uint8_t> image;
-  thread_local std::vector<std::uint8_t> listed;
-  thread_local std::vector<int> candidates;
-  thread_local std::vector<int> deleted;
+  // Reused between calls (one set per thread); bound once, not looked up per pixel.
+  struct Scratch {
+    std::vector<std::uint8_t> image;
+    std::vector<std::uint8_t> listed;  // bit k: in lists[k]
+    std::array<std::vector<int>, 2> lists;
+    std::vector<int> deleted;
+  };
+  thread_local Scratch thread_scratch;
+  Scratch& scratch = thread_scratch;
+  auto& image = scratch.image;
+  auto& listed = scratch.listed;
+  auto& lists = scratch.lists;
+  auto& deleted = scratch.deleted;
   image.assign(static_cast<std::size_t>((rows + 2) * stride), 0);
   listed.assign(image.size(), 0);
-  candidates.clear();
+  for (auto& list : lists) list.clear();
   for (int y = 0; y < rows; ++y) {
     const std::uint8_t* src = binary.ptr<std::uint8_t>(y);
     std::uint8_t* dst = image.data() + (y + 1) * stride + 1;
@@ -184,47 +196,63 @@ void zhangSuenThin(const cv::Mat& binary, cv::Mat& out) {
     }
     return table;
   }();
-  auto codeAt = [&](int index) {
+  auto codeAt = [&offsets, pixels = image.data()](int index) {
     int code = 0;
-    for (int k = 0; k < 8; ++k)
-      code |= image[static_cast<std::size_t>(index + offsets[static_cast<std::size_t>(k)])] << k;
+    for (int k = 0; k < 8; ++k) code |= pixels[index + offsets[static_cast<std::size_t>(k)]] << k;
     return code;
   };
 
+  // Contour pixels start in both lists (a pixel with all 8 neighbours set is never deletable).
   for (int y = 1; y <= rows; ++y) {
-    for (int x = 1; x <= cols; ++x) {
-      const int index = y * stride + x;
-      if (image[static_cast<std::size_t>(index)] && codeAt(index) != 0xFF) {
-        candidates.push_back(index);
-        listed[static_cast<std::size_t>(index)] = 1;
+    const std::uint8_t* row = image.data() + y * stride;
+    int x = 1;
+    while (x <= cols) {
+      if (x + 8 <= cols + 1) {  // binary images are sparse: skip empty 8-byte words
+        std::uint64_t word;
+        std::memcpy(&word, row + x, sizeof word);
+        if (word == 0) {
+          x += 8;
+          continue;
+        }
       }
+      const int index = y * stride + x;
+      if (row[x] && codeAt(index) != 0xFF) {
+        lists[0].push_back(index);
+        lists[1].push_back(index);
+        listed[static_cast<std::size_t>(index)] = 3;
+      }
+      ++x;
     }
   }
   bool changed = true;
   while (changed) {
     changed = false;
     for (int iteration = 0; iteration < 2; ++iteration) {
+      const auto bit = static_cast<std::uint8_t>(1 << iteration);
+      auto& list = lists[static_cast<std::size_t>(iteration)];
+      // Every listed pixel is decided on the image as it was before this sub-iteration.
       deleted.clear();
-      for (int index : candidates) {
-        if (deletable[static_cast<std::size_t>(iteration)][static_cast<std::size_t>(codeAt(index))]) {
+      for (int index : list) {
+        listed[static_cast<std::size_t>(index)] &= static_cast<std::uint8_t>(~bit);
+        if (image[static_cast<std::size_t>(index)] &&
+            deletable[static_cast<std::size_t>(iteration)][static_cast<std::size_t>(codeAt(index))]) {
           deleted.push_back(index);
         }
       }
+      list.clear();
       if (deleted.empty()) continue;
       changed = true;
       for (int index : deleted) image[static_cast<std::size_t>(index)] = 0;
-      // Survivors stay candidates; foreground neighbours of removed pixels join.
-      std::erase_if(candidates, [&](int index) {
-        if (image[static_cast<std::size_t>(index)]) return false;
-        listed[static_cast<std::size_t>(index)] = 0;
-        return true;
-      });
+      // The foreground neighbours of removed pixels are looked at again in both sub-iterations.
       for (int index : deleted) {
         for (int offset : offsets) {
           const auto neighbour = static_cast<std::size_t>(index + offset);
-          if (image[neighbour] && !listed[neighbour]) {
-            listed[neighbour] = 1;
-            candidates.push_back(index + offset);
+          if (!image[neighbour]) continue;
+          for (int k = 0; k < 2; ++k) {
+            const auto neighbour_bit = static_cast<std::uint8_t>(1 << k);
+            if (listed[neighbour] & neighbour_bit) continue;
+            listed[neighbour] |= neighbour_bit;
+            lists[static_cast<std::size_t>(k)].push_back(index + offset);
           }
         }
       }

@@ -345,6 +345,64 @@ TEST(PipelineOps, ThinMakesOnePixelLines) {
   EXPECT_LE(cv::countNonZero(thin_edge.col(10)), 1);
 }
 
+// Zhang & Suen (1984) as published: every pixel of the image examined in each
+// sub-iteration, deletions applied after it, until a whole iteration deletes nothing.
+cv::Mat textbookZhangSuen(const cv::Mat& binary) {
+  cv::Mat1b image = cv::Mat1b::zeros(binary.rows + 2, binary.cols + 2);
+  binary.copyTo(image(cv::Rect(1, 1, binary.cols, binary.rows)));
+  image.setTo(1, image);
+  bool changed = true;
+  while (changed) {
+    changed = false;
+    for (int iteration = 0; iteration < 2; ++iteration) {
+      cv::Mat1b marker = cv::Mat1b::zeros(image.size());
+      for (int y = 1; y + 1 < image.rows; ++y) {
+        for (int x = 1; x + 1 < image.cols; ++x) {
+          if (!image(y, x)) continue;
+          const int p2 = image(y - 1, x), p3 = image(y - 1, x + 1), p4 = image(y, x + 1), p5 = image(y + 1, x + 1);
+          const int p6 = image(y + 1, x), p7 = image(y + 1, x - 1), p8 = image(y, x - 1), p9 = image(y - 1, x - 1);
+          const int b = p2 + p3 + p4 + p5 + p6 + p7 + p8 + p9;
+          const int a = (!p2 && p3) + (!p3 && p4) + (!p4 && p5) + (!p5 && p6) + (!p6 && p7) + (!p7 && p8) +
+                        (!p8 && p9) + (!p9 && p2);
+          const bool first =
+              iteration == 0 ? p2 * p4 * p6 == 0 && p4 * p6 * p8 == 0 : p2 * p4 * p8 == 0 && p2 * p6 * p8 == 0;
+          if (a == 1 && b >= 2 && b <= 6 && first) marker(y, x) = 1;
+        }
+      }
+      if (cv::countNonZero(marker) > 0) changed = true;
+      image.setTo(0, marker);
+    }
+  }
+  cv::Mat out = image(cv::Rect(1, 1, binary.cols, binary.rows)) * 255;
+  return out;
+}
+
+TEST(PipelineOps, ThinIsTheTextbookZhangSuen) {
+  // Random blobs of every size and density, and an Otsu-binarized textured scene.
+  cv::RNG rng(20261220);
+  std::vector<cv::Mat> inputs;
+  for (int trial = 0; trial < 12; ++trial) {
+    cv::Mat noise(80 + trial * 7, 90 + trial * 5, CV_8UC1);
+    rng.fill(noise, cv::RNG::UNIFORM, 0, 256);
+    cv::GaussianBlur(noise, noise, cv::Size(0, 0), 1.0 + 0.4 * trial);
+    cv::Mat binary;
+    cv::threshold(noise, binary, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU);
+    inputs.push_back(binary);
+  }
+  cv::Mat shapes = cv::Mat::zeros(200, 240, CV_8UC1);
+  cv::circle(shapes, {60, 60}, 40, cv::Scalar(255), -1);
+  cv::rectangle(shapes, cv::Rect(120, 20, 100, 30), cv::Scalar(255), -1);
+  cv::line(shapes, {10, 190}, {230, 120}, cv::Scalar(255), 9);
+  cv::ellipse(shapes, {170, 140}, {50, 25}, 30, 0, 360, cv::Scalar(255), 7);
+  inputs.push_back(shapes);
+  for (size_t i = 0; i < inputs.size(); ++i) {
+    const cv::Mat expected = textbookZhangSuen(inputs[i]);
+    const cv::Mat thin = runLast(single("thin"), inputs[i]);
+    ASSERT_GT(cv::countNonZero(expected), 0) << "input " << i;
+    EXPECT_EQ(cv::countNonZero(thin != expected), 0) << "input " << i;
+  }
+}
+
 TEST(PipelineOps, ThinRefusesANonBinaryInput) {
   const cv::Mat grey(10, 10, CV_8UC1, cv::Scalar(100));
   Pipeline pipeline({{"gaussian", {}, ""}, {"thin", {}, ""}});
