@@ -3,8 +3,9 @@
 //  - the whole job from a loaded 512x512 complex image to a written path: 3-step pipeline,
 //    3 seams, 100 points each (target <= 5 ms);
 //  - the dense baseline: OpenCV StereoSGBM over the image, disparities sampled along the
-//    seam, in the same run (ours should be >= 20x faster at no worse accuracy; the
-//    accuracies are printed by --accuracy, see docs/performance.md).
+//    seams and triangulated, in the same run (ours should be >= 20x faster at no worse
+//    accuracy; tests/core/dense_baseline_test.cpp measures both accuracies with the same
+//    SGBM configuration, tests/dense_baseline.h).
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
@@ -12,6 +13,7 @@
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "../dense_baseline.h"
 #include "seampilot/core/correspondence.h"
 #include "seampilot/core/path_io.h"
 #include "seampilot/core/pipeline.h"
@@ -103,13 +105,13 @@ const WeldSample& weldSample() {
   return sample;
 }
 
-void BM_WholeJob512(benchmark::State& state) {
+void runWholeJob512(benchmark::State& state, DepthRange depth_range) {
   cv::setNumThreads(1);
   const auto& sample = weldSample();
   Pipeline pipeline;
   pipeline.steps = {PipelineStep{"gaussian", {{"ksize", 3}}, ""}, PipelineStep{"otsu", {{"invert", 1}}, ""},
                     PipelineStep{"thin", {}, ""}};
-  const PsvsMatchGeometry geometry(*sample.scene.psvs);
+  const PsvsMatchGeometry geometry(*sample.scene.psvs, depth_range);
   PathOptions path_options;
   path_options.points = 100;
   path_options.flange_from_camera = sample.scene.flange_from_camera;
@@ -133,23 +135,49 @@ void BM_WholeJob512(benchmark::State& state) {
   }
   std::filesystem::remove(out);
 }
+void BM_WholeJob512(benchmark::State& state) {
+  runWholeJob512(state, DepthRange{});
+}
 BENCHMARK(BM_WholeJob512)->Unit(benchmark::kMillisecond);
 
-// Baseline: dense StereoSGBM on the PSVS complex image seen as a stereo pair (the image and
-// itself shifted by u_l0 - u_r0 so disparities are positive), then sampled along the seams.
+// With the depth range the dense baseline is given (300..500 mm): the edge window and the
+// histogram shrink with it.
+void BM_WholeJob512DepthRange300To500(benchmark::State& state) {
+  runWholeJob512(state, DepthRange{300, 500});
+}
+BENCHMARK(BM_WholeJob512DepthRange300To500)->Unit(benchmark::kMillisecond);
+
+// Baseline: dense StereoSGBM over the PSVS complex image matched against itself (disparities
+// of the left view's copies, the range the depth range 300..500 mm allows), then sampled
+// along the three seams (picked on their left-view copies beforehand, not timed) and
+// triangulated. The pipeline is not timed here: the baseline gets the seams for free.
 void BM_DenseSgbmBaseline512(benchmark::State& state) {
   cv::setNumThreads(1);
   const auto& sample = weldSample();
-  const auto& rig = *sample.scene.psvs;
-  // Left view copy on the right of the image: match the image against itself, left = image,
-  // right = image; disparity = u_l - u_r + ... within the seam's range.
-  auto sgbm = cv::StereoSGBM::create(128, 256, 5, 8 * 25, 32 * 25, 1, 0, 10, 100, 2, cv::StereoSGBM::MODE_SGBM);
+  const PsvsMatchGeometry geometry(*sample.scene.psvs, {300, 500});
+  Pipeline pipeline;
+  pipeline.steps = {PipelineStep{"gaussian", {{"ksize", 3}}, ""}, PipelineStep{"otsu", {{"invert", 1}}, ""},
+                    PipelineStep{"thin", {}, ""}};
+  const cv::Mat edges = pipeline.run(sample.complex)->back();
+  SeamSet seams(edges.size());
+  const PsvsModel psvs(*sample.scene.psvs);
+  for (const auto& truth : sample.scene.ground_truth.seams) {
+    const auto pixel = psvs.project(truth.points[truth.points.size() / 2])->left;
+    if (!seams.addBySeed(edges, cv::Point(cvRound(pixel.x()), cvRound(pixel.y())), 8)) std::abort();
+  }
+  std::vector<std::vector<cv::Point>> seam_pixels;
+  for (const auto& seam : seams.seams()) seam_pixels.push_back(seam.pixels);
+  const test::SgbmDisparityRange range = test::sgbmRangeFor(geometry, ViewRole::kLeft, seam_pixels);
+  auto sgbm = test::makeSeamBaselineSgbm(range);
   cv::Mat disparity;
   for (auto _ : state) {
     sgbm->compute(sample.complex, sample.complex, disparity);
-    benchmark::DoNotOptimize(disparity.data);
+    for (const auto& pixels : seam_pixels) {
+      auto points = test::sampleDisparityAlongSeam(disparity, geometry, ViewRole::kLeft, pixels, range);
+      benchmark::DoNotOptimize(points);
+    }
   }
-  (void)rig;
+  state.counters["disparities"] = range.num_disparities;
 }
 BENCHMARK(BM_DenseSgbmBaseline512)->Unit(benchmark::kMillisecond);
 

@@ -28,20 +28,6 @@ struct Measured {
   std::vector<Eigen::Vector3d> points;  // triangulated, camera frame
 };
 
-// Share of a ground-truth seam's samples with an output point within 1 mm.
-double coverageOf(const SeamGroundTruth& truth, const std::vector<Eigen::Vector3d>& points) {
-  size_t covered = 0;
-  for (const auto& sample : truth.points) {
-    for (const auto& p : points) {
-      if ((p - sample).norm() < 1.0) {
-        ++covered;
-        break;
-      }
-    }
-  }
-  return truth.points.empty() ? 0.0 : static_cast<double>(covered) / static_cast<double>(truth.points.size());
-}
-
 std::vector<Measured> runPsvs(const PsvsCase& c, bool click_left_copy, std::string* failure = nullptr) {
   SynthesisOptions options;
   options.rig = SynthRig::kPsvs;
@@ -283,7 +269,7 @@ TEST(Correspondence, PsvsTJunctionCoversBarAndStem) {
   ASSERT_FALSE(tjunction.empty());
   for (const auto& result : tjunction) {
     for (const auto& seam : scene.ground_truth.seams) {
-      const double coverage = coverageOf(seam, result.points);
+      const double coverage = test::coverageOf(seam, result.points);
       std::printf("psvs line tjunction: seam %d covered %.0f %%\n", seam.id, 100 * coverage);
       EXPECT_GE(coverage, 0.9) << "seam " << seam.id;
     }

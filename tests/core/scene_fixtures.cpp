@@ -118,4 +118,17 @@ ErrorStats errorAgainst(const std::vector<Eigen::Vector3d>& points, const std::v
   return stats;
 }
 
+double coverageOf(const SeamGroundTruth& truth, const std::vector<Eigen::Vector3d>& points) {
+  size_t covered = 0;
+  for (const auto& sample : truth.points) {
+    for (const auto& p : points) {
+      if ((p - sample).norm() < 1.0) {
+        ++covered;
+        break;
+      }
+    }
+  }
+  return truth.points.empty() ? 0.0 : static_cast<double>(covered) / static_cast<double>(truth.points.size());
+}
+
 }  // namespace seampilot::test

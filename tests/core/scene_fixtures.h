@@ -39,4 +39,8 @@ ErrorStats errorAgainst(const std::vector<Eigen::Vector3d>& points, const SeamGr
 // separate ground-truth seams but one connected edge (one click picks them all).
 ErrorStats errorAgainst(const std::vector<Eigen::Vector3d>& points, const std::vector<SeamGroundTruth>& seams);
 
+// Share of a ground-truth seam's samples with a point within 1 mm: how much of the seam a
+// set of output points covers.
+double coverageOf(const SeamGroundTruth& truth, const std::vector<Eigen::Vector3d>& points);
+
 }  // namespace seampilot::test
