@@ -455,6 +455,11 @@ std::optional<double> refineTwice(const cv::Mat& grey, bool along_row, int fixed
   auto first = along_row ? refineAlongRow(grey, fixed, start, profile, options)
                          : refineAlongColumn(grey, fixed, start, profile, options);
   if (!first) return std::nullopt;
+  // Re-centred on the same pixel, the profile and so the result would be the same.
+  if (std::lround(*first) == std::lround(start)) {
+    if (std::abs(*first - start) > options.half_window) return std::nullopt;
+    return first;
+  }
   auto second = along_row ? refineAlongRow(grey, fixed, *first, profile, options)
                           : refineAlongColumn(grey, fixed, *first, profile, options);
   if (!second || std::abs(*second - start) > options.half_window) return std::nullopt;
