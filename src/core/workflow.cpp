@@ -383,16 +383,23 @@ Status SeamJob::correspond(const PathParameters& parameters, const JobProgress& 
   std::vector<int> ids;
   correspondences.reserve(seams_.size());
   std::size_t done = 0;
+  // Every seam is tried, so one message names all that failed (a path with a seam left out
+  // is never produced: the welds would be incomplete).
+  std::string failures;
   for (const Seam& seam : seams_.seams()) {
     if (cancelled(progress)) return Status::error("cancelled before seam " + std::to_string(seam.id));
     auto correspondence = seam.origin == Seam::Origin::Drawn
                               ? correspondDrawn(seam, images, *geometry_of_rig, parameters)
                               : correspondSeam(images, seam.pixels, *geometry_of_rig, options);
-    if (!correspondence) return Status::error(detail::concat("seam ", seam.id, ": ", correspondence.message()));
+    if (progress.progress) progress.progress(++done, seams_.size());
+    if (!correspondence) {
+      failures += detail::concat(failures.empty() ? "" : "; ", "seam ", seam.id, ": ", correspondence.message());
+      continue;
+    }
     correspondences.push_back(std::move(*correspondence));
     ids.push_back(seam.id);
-    if (progress.progress) progress.progress(++done, seams_.size());
   }
+  if (!failures.empty()) return Status::error(failures);
   correspondences_ = std::move(correspondences);
   correspondence_ids_ = std::move(ids);
   paths_.clear();

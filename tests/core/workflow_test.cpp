@@ -174,6 +174,27 @@ TEST(Workflow, StepsInTheWrongOrderAreMessages) {
   EXPECT_EQ(job.seams().size(), 1u);
 }
 
+// Every seam is tried: one message names each that failed, and nothing is kept (a path with
+// a weld left out is never produced).
+TEST(Workflow, EverySeamThatFailsIsNamedAndNoneIsKept) {
+  SeamJob job;
+  ASSERT_TRUE(job.loadInputs(psvsFiles()));
+  job.pipeline = darkLine();
+  ASSERT_TRUE(job.runPipeline());
+  ASSERT_TRUE(job.addPick(seedAt({110, 250})));
+  ASSERT_TRUE(job.addPick(seedAt({154, 300})));
+  PathParameters parameters;
+  parameters.depth = {800, 3000};  // both copies are nearer than this
+  const Status status = job.correspond(parameters);
+  ASSERT_FALSE(status);
+  EXPECT_THAT(status.message(), HasSubstr("seam 1: "));
+  EXPECT_THAT(status.message(), HasSubstr("; seam 2: "));
+  EXPECT_TRUE(job.correspondences().empty());
+  parameters.depth = {};
+  ASSERT_TRUE(job.correspond(parameters));
+  EXPECT_EQ(job.correspondences().size(), 2u);
+}
+
 TEST(Workflow, StereoPicksAreMappedOntoTheRectifiedLeftImage) {
   SeamJob job;
   ASSERT_TRUE(job.loadInputs(stereoFiles()));
