@@ -319,6 +319,16 @@ double medianOf(std::vector<double>& values) {
   return *middle;
 }
 
+// Whether medianOf(values) would be >= threshold, by counting (no reordering): the median
+// is the element at index size / 2 of the sorted values.
+bool medianAtLeast(const std::vector<double>& values, double threshold) {
+  const auto below = std::count_if(values.begin(), values.end(), [&](double v) { return v < threshold; });
+  return static_cast<size_t>(below) <= values.size() / 2;
+}
+
+// Gates at 3 robust standard deviations: 3 x 1.4826 x the median absolute deviation.
+constexpr double kMadGateFactor = 3.0 * 1.4826;
+
 LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<double>& offsets, cv::Point2d at,
                    FitScratch& scratch) {
   LocalFit fit;
@@ -375,8 +385,16 @@ LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<
   } else {
     work.assign(offsets.begin(), offsets.end());
     const double median_offset = medianOf(work);
-    for (size_t k = 0; k < n; ++k) work[k] = std::abs(offsets[k] - median_offset);
-    const double gate = std::max(2.0, 3.0 * 1.4826 * medianOf(work));
+    double largest_deviation = 0;
+    for (size_t k = 0; k < n; ++k) {
+      work[k] = std::abs(offsets[k] - median_offset);
+      largest_deviation = std::max(largest_deviation, work[k]);
+    }
+    // When the gate reaches the largest deviation every point is in, whatever the MAD is.
+    double gate = largest_deviation;
+    if (largest_deviation > 2.0 && !medianAtLeast(work, largest_deviation / kMadGateFactor * (1 + 1e-9))) {
+      gate = std::max(2.0, kMadGateFactor * medianOf(work));
+    }
     for (size_t k = 0; k < n; ++k) inlier[k] = std::abs(offsets[k] - median_offset) <= gate ? 1 : 0;
   }
   x1.resize(n);
@@ -437,7 +455,10 @@ LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<
       for (size_t k = 0; k < n; ++k) {
         if (inlier[k]) work.push_back(residuals[k]);
       }
-      limit = std::max(3.0 * 1.4826 * medianOf(work), 0.4);
+      // Nor when the limit reaches the largest residual, which a count tells.
+      limit = medianAtLeast(work, largest_residual / kMadGateFactor * (1 + 1e-9))
+                  ? largest_residual
+                  : std::max(kMadGateFactor * medianOf(work), 0.4);
     }
     bool changed = false;
     for (size_t k = 0; k < n; ++k) {
