@@ -14,8 +14,18 @@
 #include <vector>
 
 #include "seampilot/core/correspondence.h"
+#include "seampilot/core/pipeline.h"
 
 namespace seampilot::test {
+
+// The benchmark's 3-step pipeline (config/pipelines/dark_line_centre.yml: gaussian 3, otsu
+// inverted, thin), which the accuracy test runs too.
+inline Pipeline benchmarkPipeline() {
+  Pipeline pipeline;
+  pipeline.steps = {PipelineStep{"gaussian", {{"ksize", 3}}, ""}, PipelineStep{"otsu", {{"invert", 1}}, ""},
+                    PipelineStep{"thin", {}, ""}};
+  return pipeline;
+}
 
 // A complex image matched against itself: SGBM's "left" pixel x matches x - d, so the
 // reference copy is the one whose partner lies at smaller u (for a PSVS the left view's,

@@ -5,10 +5,11 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <limits>
 #include <numeric>
 #include <span>
+
+#include "sparse_rows.h"
 
 namespace seampilot {
 
@@ -191,27 +192,9 @@ RowColumns indexEdges(const cv::Mat& edges, int row_begin, int row_end, int col_
   for (int y = row_begin; y <= row_end; ++y) {
     const uchar* row = edges.ptr<uchar>(y);
     const std::span<const int> excluded = exclude ? exclude->row(y) : std::span<const int>();
-    int x = col_begin;
-    while (x <= col_end) {
-      // Edge images are sparse: skip empty 32- and 8-byte runs.
-      if (x + 32 <= col_end + 1) {
-        uint64_t words[4];
-        std::memcpy(words, row + x, sizeof words);
-        if ((words[0] | words[1] | words[2] | words[3]) == 0) {
-          x += 32;
-          continue;
-        }
-      }
-      if (x + 8 <= col_end + 1) {
-        uint64_t word;
-        std::memcpy(&word, row + x, sizeof word);
-        if (word == 0) {
-          x += 8;
-          continue;
-        }
-      }
-      if (row[x] && !std::binary_search(excluded.begin(), excluded.end(), x)) index.values.push_back(x);
-      ++x;
+    for (int x = detail::nextSetByte(row, col_begin, col_end + 1); x <= col_end;
+         x = detail::nextSetByte(row, x + 1, col_end + 1)) {
+      if (!std::binary_search(excluded.begin(), excluded.end(), x)) index.values.push_back(x);
     }
     index.starts.push_back(static_cast<int>(index.values.size()));
   }
@@ -952,9 +935,8 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     ViewRole role = ViewRole::kLeft;
   };
   // Returns nothing when the candidate cannot measure more than `to_beat` points (when there
-  // is one to beat): an upper
-  // bound (every shallow sample, and every steep one whose row has a reached pixel passing
-  // the consistency test below) is counted before any sub-pixel work.
+  // is one to beat): an upper bound (every shallow sample, and every steep one whose row has
+  // a reached pixel passing the consistency test below) is counted before any sub-pixel work.
   auto measure = [&](const Candidate& candidate, std::optional<size_t> to_beat) -> std::optional<Measurement> {
     Measurement m;
     m.role = roles.front();

@@ -5,7 +5,6 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <fstream>
 #include <iterator>
 #include <list>
@@ -19,6 +18,7 @@
 #include "seampilot/core/atomic_file.h"
 #include "seampilot/core/image_file.h"
 #include "seampilot/core/yaml_text_check.h"
+#include "sparse_rows.h"
 
 namespace seampilot {
 namespace {
@@ -162,8 +162,7 @@ void zhangSuenThin(const cv::Mat& binary, cv::Mat& out) {
     std::array<std::vector<int>, 2> lists;
     std::vector<int> deleted;
   };
-  thread_local Scratch thread_scratch;
-  Scratch& scratch = thread_scratch;
+  thread_local Scratch scratch;
   auto& image = scratch.image;
   auto& listed = scratch.listed;
   auto& lists = scratch.lists;
@@ -205,23 +204,13 @@ void zhangSuenThin(const cv::Mat& binary, cv::Mat& out) {
   // Contour pixels start in both lists (a pixel with all 8 neighbours set is never deletable).
   for (int y = 1; y <= rows; ++y) {
     const std::uint8_t* row = image.data() + y * stride;
-    int x = 1;
-    while (x <= cols) {
-      if (x + 8 <= cols + 1) {  // binary images are sparse: skip empty 8-byte words
-        std::uint64_t word;
-        std::memcpy(&word, row + x, sizeof word);
-        if (word == 0) {
-          x += 8;
-          continue;
-        }
-      }
+    for (int x = detail::nextSetByte(row, 1, cols + 1); x <= cols; x = detail::nextSetByte(row, x + 1, cols + 1)) {
       const int index = y * stride + x;
-      if (row[x] && codeAt(index) != 0xFF) {
+      if (codeAt(index) != 0xFF) {
         lists[0].push_back(index);
         lists[1].push_back(index);
         listed[static_cast<std::size_t>(index)] = 3;
       }
-      ++x;
     }
   }
   bool changed = true;

@@ -3,11 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <limits>
 #include <opencv2/imgproc.hpp>
 
 #include "seampilot/core/pipeline.h"
+#include "sparse_rows.h"
 
 namespace seampilot {
 namespace {
@@ -81,18 +81,9 @@ SeamGraph buildFromRaster(const Raster& raster) {
   std::vector<cv::Point> set_pixels;
   for (int y = 1; y + 1 < mask.rows; ++y) {
     const uchar* row = mask.ptr<uchar>(y);
-    int x = 1;
-    while (x + 1 < mask.cols) {
-      if (x + 8 < mask.cols) {
-        uint64_t word;
-        std::memcpy(&word, row + x, sizeof word);
-        if (word == 0) {
-          x += 8;
-          continue;
-        }
-      }
-      if (row[x]) set_pixels.emplace_back(x, y);
-      ++x;
+    for (int x = detail::nextSetByte(row, 1, mask.cols - 1); x < mask.cols - 1;
+         x = detail::nextSetByte(row, x + 1, mask.cols - 1)) {
+      set_pixels.emplace_back(x, y);
     }
   }
 

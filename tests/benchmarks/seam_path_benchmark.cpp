@@ -51,9 +51,7 @@ const LongSeamScene& longSeamScene() {
     RenderOptions render;
     render.supersample = 3;
     result.grey = toGrey8(renderPsvsComplex(model, result.rig, render));
-    Pipeline pipeline;
-    pipeline.steps = {PipelineStep{"gaussian", {{"ksize", 3}}, ""}, PipelineStep{"otsu", {{"invert", 1}}, ""},
-                      PipelineStep{"thin", {}, ""}};
+    const Pipeline pipeline = test::benchmarkPipeline();
     result.edges = pipeline.run(result.grey)->back();
     // The right view's copy: the left part of the image.
     const PsvsModel psvs(result.rig);
@@ -108,9 +106,7 @@ const WeldSample& weldSample() {
 void runWholeJob512(benchmark::State& state, DepthRange depth_range) {
   cv::setNumThreads(1);
   const auto& sample = weldSample();
-  Pipeline pipeline;
-  pipeline.steps = {PipelineStep{"gaussian", {{"ksize", 3}}, ""}, PipelineStep{"otsu", {{"invert", 1}}, ""},
-                    PipelineStep{"thin", {}, ""}};
+  const Pipeline pipeline = test::benchmarkPipeline();
   const PsvsMatchGeometry geometry(*sample.scene.psvs, depth_range);
   PathOptions path_options;
   path_options.points = 100;
@@ -155,9 +151,7 @@ void BM_DenseSgbmBaseline512(benchmark::State& state) {
   cv::setNumThreads(1);
   const auto& sample = weldSample();
   const PsvsMatchGeometry geometry(*sample.scene.psvs, {300, 500});
-  Pipeline pipeline;
-  pipeline.steps = {PipelineStep{"gaussian", {{"ksize", 3}}, ""}, PipelineStep{"otsu", {{"invert", 1}}, ""},
-                    PipelineStep{"thin", {}, ""}};
+  const Pipeline pipeline = test::benchmarkPipeline();
   const cv::Mat edges = pipeline.run(sample.complex)->back();
   SeamSet seams(edges.size());
   const PsvsModel psvs(*sample.scene.psvs);

@@ -32,9 +32,7 @@ TEST(DenseBaseline, SeedCorrespondenceBeatsSgbmSampledAlongTheSeamOnTheWeldScene
   options.scene.shape = SeamShape::kWeld;
   const SynthesizedScene scene = synthesize(options);
   const cv::Mat complex = toGrey8(scene.complex);
-  Pipeline pipeline;
-  pipeline.steps = {PipelineStep{"gaussian", {{"ksize", 3}}, ""}, PipelineStep{"otsu", {{"invert", 1}}, ""},
-                    PipelineStep{"thin", {}, ""}};
+  const Pipeline pipeline = test::benchmarkPipeline();
   const auto outputs = pipeline.run(complex);
   ASSERT_TRUE(outputs) << outputs.message();
   const cv::Mat1b edges = outputs->back();
