@@ -311,6 +311,121 @@ bool medianAtLeast(const std::vector<double>& values, double threshold) {
 
 // Gates at 3 robust standard deviations: 3 x 1.4826 x the median absolute deviation.
 constexpr double kMadGateFactor = 3.0 * 1.4826;
+// The gates' floors: offsets within 2 px of the median (the offset's own trend over the
+// window) and residuals within 0.4 px are always kept.
+constexpr double kMinOffsetGatePx = 2.0;
+constexpr double kMinResidualGatePx = 0.4;
+
+// fitOffset's first round when it keeps every point (all offsets within kMinOffsetGatePx of
+// each other), from sums taken in one pass over the window, positions relative to the
+// point fitted at. The caller then checks the residuals: when every one is within
+// kMinResidualGatePx, fitOffset would stop after this round with this result.
+class WindowSums {
+ public:
+  void add(const cv::Point2d& d, double offset) {
+    if (n_ == 0) first_offset_ = offset;
+    ++n_;
+    su_ += d.x;
+    sv_ += d.y;
+    suu_ += d.x * d.x;
+    suv_ += d.x * d.y;
+    svv_ += d.y * d.y;
+    so_ += offset;
+    suo_ += d.x * offset;
+    svo_ += d.y * offset;
+    lowest_ = std::min(lowest_, offset);
+    highest_ = std::max(highest_, offset);
+  }
+
+  // False when the offsets spread too far for every point to be kept (decided() false:
+  // the robust fit must run) or when fitOffset would fail (decided() true).
+  bool solveAllInliers() {
+    decided_ = false;
+    if (n_ == 0 || highest_ - lowest_ > kMinOffsetGatePx) return false;
+    decided_ = true;
+    if (n_ == 1) {
+      beta_[0] = first_offset_;
+      return true;
+    }
+    const double count = static_cast<double>(n_);
+    const double mean_u = su_ / count, mean_v = sv_ / count;
+    const double sxx = suu_ / count - mean_u * mean_u, sxy = suv_ / count - mean_u * mean_v,
+                 syy = svv_ / count - mean_v * mean_v;
+    const double half_trace = 0.5 * (sxx + syy);
+    const double root = std::hypot(0.5 * (sxx - syy), sxy);
+    const double smallest = half_trace - root, largest = half_trace + root;
+    planar_ = n_ >= 4 && smallest > 0.5;
+    axis_x_ = 1;
+    axis_y_ = 0;
+    if (std::abs(sxy) > 1e-12) {
+      axis_x_ = largest - syy;
+      axis_y_ = sxy;
+      const double norm = std::hypot(axis_x_, axis_y_);
+      axis_x_ /= norm;
+      axis_y_ /= norm;
+    } else if (syy > sxx) {
+      axis_x_ = 0;
+      axis_y_ = 1;
+    }
+    double normal[6], rhs[3];
+    normal[0] = count;
+    if (planar_) {
+      normal[1] = su_;
+      normal[2] = sv_;
+      normal[3] = suu_;
+      normal[4] = suv_;
+      normal[5] = svv_;
+      rhs[1] = suo_;
+      rhs[2] = svo_;
+    } else {
+      normal[1] = axis_x_ * su_ + axis_y_ * sv_;
+      normal[2] = 0;
+      normal[3] = axis_x_ * axis_x_ * suu_ + 2 * axis_x_ * axis_y_ * suv_ + axis_y_ * axis_y_ * svv_;
+      normal[4] = 0;
+      normal[5] = 1.0;  // unused parameter
+      rhs[1] = axis_x_ * suo_ + axis_y_ * svo_;
+      rhs[2] = 0;
+    }
+    rhs[0] = so_;
+    if (!invertSymmetric3(normal, inverse_)) return false;
+    beta_[0] = inverse_[0] * rhs[0] + inverse_[1] * rhs[1] + inverse_[2] * rhs[2];
+    beta_[1] = inverse_[1] * rhs[0] + inverse_[3] * rhs[1] + inverse_[4] * rhs[2];
+    beta_[2] = inverse_[2] * rhs[0] + inverse_[4] * rhs[1] + inverse_[5] * rhs[2];
+    return true;
+  }
+  bool decided() const { return decided_; }
+
+  // The fitted offset at d (relative to the point fitted at), after solveAllInliers.
+  double predict(const cv::Point2d& d) const {
+    if (n_ == 1) return beta_[0];
+    const double x1 = planar_ ? d.x : axis_x_ * d.x + axis_y_ * d.y;
+    const double x2 = planar_ ? d.y : 0.0;
+    return beta_[0] + x1 * beta_[1] + x2 * beta_[2];
+  }
+
+  // The fit, from the sum of squared residuals over the window.
+  LocalFit finish(double ssr) const {
+    if (n_ == 1) return {first_offset_, 0.1, 0.0, true};
+    const int parameters = planar_ ? 3 : 2;
+    const int used = static_cast<int>(n_);
+    const int dof = std::max(1, used - parameters);
+    LocalFit fit;
+    fit.offset = beta_[0];
+    fit.rms = std::sqrt(ssr / used);
+    fit.sigma = std::sqrt(std::max(ssr / dof, 1e-4) * std::max(inverse_[0], 0.0));
+    fit.ok = std::isfinite(fit.offset);
+    return fit;
+  }
+
+ private:
+  size_t n_ = 0;
+  double su_ = 0, sv_ = 0, suu_ = 0, suv_ = 0, svv_ = 0, so_ = 0, suo_ = 0, svo_ = 0;
+  double first_offset_ = 0;
+  double lowest_ = std::numeric_limits<double>::infinity(), highest_ = -std::numeric_limits<double>::infinity();
+  bool planar_ = false, decided_ = false;
+  double axis_x_ = 1, axis_y_ = 0;
+  double inverse_[6] = {0, 0, 0, 0, 0, 0}, beta_[3] = {0, 0, 0};
+};
 
 LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<double>& offsets, cv::Point2d at,
                    FitScratch& scratch) {
@@ -362,7 +477,7 @@ LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<
   auto& work = scratch.work;
   inlier.resize(n);
   const auto [lowest, highest] = std::minmax_element(offsets.begin(), offsets.end());
-  if (*highest - *lowest <= 2.0) {
+  if (*highest - *lowest <= kMinOffsetGatePx) {
     // Every offset is within the gate's 2 px floor of the median: no median needed.
     std::fill(inlier.begin(), inlier.end(), 1);
   } else {
@@ -375,8 +490,8 @@ LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<
     }
     // When the gate reaches the largest deviation every point is in, whatever the MAD is.
     double gate = largest_deviation;
-    if (largest_deviation > 2.0 && !medianAtLeast(work, largest_deviation / kMadGateFactor * (1 + 1e-9))) {
-      gate = std::max(2.0, kMadGateFactor * medianOf(work));
+    if (largest_deviation > kMinOffsetGatePx && !medianAtLeast(work, largest_deviation / kMadGateFactor * (1 + 1e-9))) {
+      gate = std::max(kMinOffsetGatePx, kMadGateFactor * medianOf(work));
     }
     for (size_t k = 0; k < n; ++k) inlier[k] = std::abs(offsets[k] - median_offset) <= gate ? 1 : 0;
   }
@@ -432,7 +547,7 @@ LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<
       residuals[k] = std::abs(offsets[k] - (beta[0] + x1[k] * beta[1] + x2[k] * beta[2]));
       largest_residual = std::max(largest_residual, residuals[k]);
     }
-    double limit = 0.4;
+    double limit = kMinResidualGatePx;
     if (largest_residual > limit) {
       work.clear();
       for (size_t k = 0; k < n; ++k) {
@@ -441,7 +556,7 @@ LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<
       // Nor when the limit reaches the largest residual, which a count tells.
       limit = medianAtLeast(work, largest_residual / kMadGateFactor * (1 + 1e-9))
                   ? largest_residual
-                  : std::max(kMadGateFactor * medianOf(work), 0.4);
+                  : std::max(kMadGateFactor * medianOf(work), kMinResidualGatePx);
     }
     bool changed = false;
     for (size_t k = 0; k < n; ++k) {
@@ -1132,28 +1247,39 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         if (polyline.closed) d = std::min(d, period - d);
         return d;
       };
+      // The measured points of an index in one array each (the window sums read them in order).
+      struct MeasuredColumns {
+        std::vector<size_t> index;  // seam positions, ascending
+        std::vector<double> u, v, offset;
+      };
+      auto columnsOf = [&](const std::vector<size_t>& index) {
+        MeasuredColumns columns{index, {}, {}, {}};
+        for (size_t j : index) {
+          columns.u.push_back(points[j].reference.x);
+          columns.v.push_back(points[j].reference.y);
+          columns.offset.push_back(points[j].measured_offset);
+        }
+        return columns;
+      };
+      const MeasuredColumns primary_columns = columnsOf(primary_index);
+      const MeasuredColumns all_columns =
+          primary_index.size() == all_index.size() ? MeasuredColumns{} : columnsOf(all_index);
       // The local fit at point i from the measured points of `index`, up to fit_half_window
       // on each side along the seam; empty when the nearest is too far.
-      auto fitFrom = [&](size_t i, const std::vector<size_t>& index, long& nearest,
+      auto fitFrom = [&](size_t i, const MeasuredColumns& columns, long& nearest,
                          long half_window) -> std::optional<LocalFit> {
-        positions.clear();
-        offsets.clear();
+        const std::vector<size_t>& index = columns.index;
         nearest = std::numeric_limits<long>::max();
         if (index.empty()) return std::nullopt;
         const auto mid = std::lower_bound(index.begin(), index.end(), i);
         const long m = static_cast<long>(index.size());
         const long start = mid - index.begin();
-        auto take = [&](long k) {
-          const size_t j = index[static_cast<size_t>(((k % m) + m) % m)];
-          positions.push_back(points[j].reference);
-          offsets.push_back(points[j].measured_offset);
-          nearest = std::min(nearest, index_distance(i, j));
-        };
         const long reach = std::min<long>(half_window, m);
-        for (long k = 0; k < reach; ++k) {
-          const long forward = start + k, backward = start - 1 - k;
-          if (polyline.closed || forward < m) take(forward);
-          if ((polyline.closed && 2 * k + 1 < m) || (!polyline.closed && backward >= 0)) take(backward);
+        // The nearest measurement is one of the two around i (around a closed seam too).
+        if (polyline.closed || start < m)
+          nearest = std::min(nearest, index_distance(i, index[static_cast<size_t>(start % m)]));
+        if (polyline.closed || start > 0) {
+          nearest = std::min(nearest, index_distance(i, index[static_cast<size_t>((start - 1 + m) % m)]));
         }
         // Between two measurements the affine model interpolates (exact on a plane);
         // beyond the last one it may only extrapolate a short way.
@@ -1162,7 +1288,76 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         const double allowed =
             (has_before && has_after) ? options.max_interpolation_gap_px : options.max_extrapolation_px;
         if (nearest > allowed) return std::nullopt;
-        const LocalFit fit = fitOffset(positions, offsets, points[i].reference, fit_scratch);
+        const cv::Point2d at = points[i].reference;
+        // The window is the measured points [start - reach, start + reach) clipped to the
+        // seam's ends, or taken around a closed seam: at most two runs of the arrays. A
+        // closed seam with fewer than 2 reach + 1 measurements takes some twice (the
+        // gathering below keeps that).
+        if (!polyline.closed || 2 * reach < m) {
+          long lo = polyline.closed ? start - reach : std::max(0L, start - reach);
+          long hi = polyline.closed ? start + reach : std::min(m, start + reach);
+          std::array<std::pair<long, long>, 2> runs{{{lo, hi}, {0, 0}}};
+          if (lo < 0) runs = {{{lo + m, m}, {0, hi}}};
+          if (hi > m) runs = {{{lo, m}, {0, hi - m}}};
+          // Usually fitOffset keeps every point: then one pass of sums and one of residuals.
+          WindowSums sums;
+          for (const auto& [from, to] : runs) {
+            for (long q = from; q < to; ++q) {
+              const auto k = static_cast<size_t>(q);
+              sums.add({columns.u[k] - at.x, columns.v[k] - at.y}, columns.offset[k]);
+            }
+          }
+          if (sums.solveAllInliers()) {
+            double largest_residual = 0, ssr = 0;
+            for (const auto& [from, to] : runs) {
+              for (long q = from; q < to; ++q) {
+                const auto k = static_cast<size_t>(q);
+                const double residual = columns.offset[k] - sums.predict({columns.u[k] - at.x, columns.v[k] - at.y});
+                ssr += residual * residual;
+                largest_residual = std::max(largest_residual, std::abs(residual));
+              }
+            }
+            // fitOffset keeps every point when all residuals are within the gate's floor or
+            // when its gate (a multiple of the median residual) reaches the largest one, which
+            // a count tells (see medianAtLeast).
+            bool keeps_all = largest_residual <= kMinResidualGatePx;
+            if (!keeps_all) {
+              const double threshold = largest_residual / kMadGateFactor * (1 + 1e-9);
+              size_t below = 0, count = 0;
+              for (const auto& [from, to] : runs) {
+                for (long q = from; q < to; ++q, ++count) {
+                  const auto k = static_cast<size_t>(q);
+                  below +=
+                      std::abs(columns.offset[k] - sums.predict({columns.u[k] - at.x, columns.v[k] - at.y})) < threshold
+                          ? 1
+                          : 0;
+                }
+              }
+              keeps_all = below <= count / 2;
+            }
+            if (keeps_all) {
+              const LocalFit fit = sums.finish(ssr);
+              if (!fit.ok) return std::nullopt;
+              return fit;
+            }
+          } else if (sums.decided()) {
+            return std::nullopt;  // fitOffset fails the same way
+          }
+        }
+        // Outliers possible: the robust fit on the gathered window.
+        positions.clear();
+        offsets.clear();
+        auto take = [&](long k) {
+          const size_t j = index[static_cast<size_t>(((k % m) + m) % m)];
+          positions.push_back(points[j].reference);
+          offsets.push_back(points[j].measured_offset);
+        };
+        for (long k = 0; k < reach; ++k) {
+          const long forward = start + k, backward = start - 1 - k;
+          if (polyline.closed || forward < m) take(forward);
+          if ((polyline.closed && 2 * k + 1 < m) || (!polyline.closed && backward >= 0)) take(backward);
+        }
+        const LocalFit fit = fitOffset(positions, offsets, at, fit_scratch);
         if (!fit.ok) return std::nullopt;
         return fit;
       };
@@ -1173,9 +1368,9 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         }
         long nearest = 0;
         bool used_all = primary_index.size() == all_index.size();
-        auto maybe_fit = fitFrom(i, primary_index, nearest, options.fit_half_window);
+        auto maybe_fit = fitFrom(i, primary_columns, nearest, options.fit_half_window);
         if (!maybe_fit && !used_all) {
-          maybe_fit = fitFrom(i, all_index, nearest, options.fit_half_window);
+          maybe_fit = fitFrom(i, all_columns, nearest, options.fit_half_window);
           used_all = true;
         }
         if (!maybe_fit) {
