@@ -253,6 +253,56 @@ cv::Point2d tangentAt(const std::vector<cv::Point>& pixels, size_t i, bool close
   return norm > 0 ? d / norm : cv::Point2d(1, 0);
 }
 
+// A zeroed byte grid reused across calls on one thread: the cells set are cleared one by
+// one when it goes out of scope (the propagation window can span the image's width while
+// the edges in it are a few thousand pixels, so clearing it whole would dominate).
+class ScratchGrid {
+ public:
+  explicit ScratchGrid(size_t size) {
+    Storage& storage = threadStorage();
+    if (!storage.in_use) {
+      storage.in_use = true;
+      shared_ = &storage;
+      if (storage.cells.size() < size) storage.cells.resize(size, 0);
+      cells_ = storage.cells.data();
+    } else {  // nested use on one thread: a grid of its own
+      own_.assign(size, 0);
+      cells_ = own_.data();
+    }
+  }
+  ~ScratchGrid() {
+    if (!shared_) return;
+    for (size_t index : set_) cells_[index] = 0;
+    shared_->in_use = false;
+  }
+  ScratchGrid(const ScratchGrid&) = delete;
+  ScratchGrid& operator=(const ScratchGrid&) = delete;
+
+  uchar operator[](size_t index) const { return cells_[index]; }
+  // Sets a cell to a non-zero value: a cell first set here is cleared later.
+  void set(size_t index, uchar value) {
+    if (cells_[index] == 0) set_.push_back(index);
+    cells_[index] = value;
+  }
+  // Changes a cell that set() made non-zero (nothing more to clear).
+  void change(size_t index, uchar value) { cells_[index] = value; }
+  void reserve(size_t cells) { set_.reserve(cells); }
+
+ private:
+  struct Storage {
+    std::vector<uchar> cells;
+    bool in_use = false;
+  };
+  static Storage& threadStorage() {
+    thread_local Storage storage;
+    return storage;
+  }
+  Storage* shared_ = nullptr;
+  std::vector<uchar> own_;
+  uchar* cells_ = nullptr;
+  std::vector<size_t> set_;
+};
+
 struct PropagatedPixel {
   int x;
   double offset;
@@ -879,18 +929,34 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
   const int window_y0 = std::max(0, other_edges.first_row);
   const int window_y1 = std::min(bounds.height - 1, other_edges.first_row + other_edges.rowCount() - 1);
   if (window_x1 < window_x0 || window_y1 < window_y0) return Status::error("the offset range leaves the image");
-  // The indexed edges as a mask over the window (constant-time lookups while propagating)
-  // and one visit stamp per pixel, shared by the candidates (no clearing between them).
-  const int window_width = window_x1 - window_x0 + 1;
-  const size_t window_pixels = static_cast<size_t>(window_width) * static_cast<size_t>(window_y1 - window_y0 + 1);
-  std::vector<uchar> edge_mask(window_pixels, 0), visit_stamp(window_pixels, 0);
-  auto window_index = [&](int x, int y) {
-    return static_cast<size_t>(y - window_y0) * static_cast<size_t>(window_width) + static_cast<size_t>(x - window_x0);
+  // The indexed edges as a grid over the window, one byte a pixel: 0 off the edges, else
+  // 1 + the stamp of the candidate that last reached it (constant-time lookups while
+  // propagating, no clearing between candidates). The grid has a one-pixel border, so the
+  // eight neighbours of a window pixel are always inside it.
+  const int grid_width = window_x1 - window_x0 + 3;
+  const size_t grid_pixels = static_cast<size_t>(grid_width) * static_cast<size_t>(window_y1 - window_y0 + 3);
+  ScratchGrid grid(grid_pixels);
+  grid.reserve(other_edges.values.size());
+  auto grid_index = [&](int x, int y) {
+    return static_cast<size_t>(y - window_y0 + 1) * static_cast<size_t>(grid_width) +
+           static_cast<size_t>(x - window_x0 + 1);
   };
   for (int y = window_y0; y <= window_y1; ++y) {
     for (int x : other_edges.row(y)) {
-      if (x >= window_x0 && x <= window_x1) edge_mask[window_index(x, y)] = 1;
+      if (x >= window_x0 && x <= window_x1) grid.set(grid_index(x, y), 1);
     }
+  }
+  // The eight neighbours in the order the propagation visits them (rows, then columns).
+  struct Neighbour {
+    int dx, dy;
+    long step;  // in the grid
+  };
+  std::array<Neighbour, 8> neighbours{};
+  {
+    size_t k = 0;
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx)
+        if (dx != 0 || dy != 0) neighbours[k++] = {dx, dy, static_cast<long>(dy) * grid_width + dx};
   }
   uchar stamp = 0;
 
@@ -913,13 +979,14 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     if (pairs.empty()) return candidate;
     const size_t seed_count = std::min<size_t>(static_cast<size_t>(options.max_seeds), pairs.size());
     ++stamp;  // at most 8 candidates: never wraps
+    const uchar reached_mark = static_cast<uchar>(stamp + 1);
     auto& queue = candidate.reached;
     for (size_t k = 0; k < seed_count; ++k) {
       const auto& [ref, other] = pairs[k * pairs.size() / seed_count];
       if (other.x < window_x0 || other.x > window_x1) continue;
-      uchar& mark = visit_stamp[window_index(other.x, other.y)];
-      if (mark == stamp) continue;
-      mark = stamp;
+      const size_t at = grid_index(other.x, other.y);
+      if (grid[at] == reached_mark) continue;
+      grid.set(at, reached_mark);
       queue.push_back({other, static_cast<double>(other.x - ref.x)});
     }
     candidate.seed_count = static_cast<int>(queue.size());
@@ -927,20 +994,19 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     const size_t max_propagated = 6 * seam_pixels.size() + 100;
     for (size_t head = 0; head < queue.size() && queue.size() < max_propagated; ++head) {
       const auto [pixel, offset] = queue[head];
-      for (int dy = -1; dy <= 1; ++dy) {
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int x = pixel.x + dx, y = pixel.y + dy;
-          if ((dx == 0 && dy == 0) || x < window_x0 || x > window_x1 || y < window_y0 || y > window_y1) continue;
-          const size_t at = window_index(x, y);
-          if (visit_stamp[at] == stamp || !edge_mask[at]) continue;
-          const auto ref_row = seam_rows.row(y);
-          if (ref_row.empty()) continue;
-          const int ref_x = nearestColumn(ref_row, x - offset);
-          const double new_offset = x - ref_x;
-          if (std::abs(new_offset - offset) > options.propagation_step_px + 1.0) continue;
-          visit_stamp[at] = stamp;
-          queue.push_back({{x, y}, new_offset});
-        }
+      const size_t centre = grid_index(pixel.x, pixel.y);
+      for (const Neighbour& neighbour : neighbours) {
+        const auto at = static_cast<size_t>(static_cast<long>(centre) + neighbour.step);
+        const uchar cell = grid[at];
+        if (cell == 0 || cell == reached_mark) continue;
+        const int x = pixel.x + neighbour.dx, y = pixel.y + neighbour.dy;
+        const auto ref_row = seam_rows.row(y);
+        if (ref_row.empty()) continue;
+        const int ref_x = nearestColumn(ref_row, x - offset);
+        const double new_offset = x - ref_x;
+        if (std::abs(new_offset - offset) > options.propagation_step_px + 1.0) continue;
+        grid.change(at, reached_mark);
+        queue.push_back({{x, y}, new_offset});
       }
     }
     std::vector<uchar> row_seen(static_cast<size_t>(seam_rows.rowCount()), 0);
