@@ -9,6 +9,7 @@
 #include <numeric>
 #include <span>
 
+#include "rounding.h"
 #include "sparse_rows.h"
 
 namespace seampilot {
@@ -625,7 +626,7 @@ std::optional<double> refineTwice(const cv::Mat& grey, bool along_row, int fixed
                          : refineAlongColumn(grey, fixed, start, profile, options);
   if (!first) return std::nullopt;
   // Re-centred on the same pixel, the profile and so the result would be the same.
-  if (std::lround(*first) == std::lround(start)) {
+  if (detail::roundToLong(*first) == detail::roundToLong(start)) {
     if (std::abs(*first - start) > options.half_window) return std::nullopt;
     return first;
   }
@@ -747,7 +748,7 @@ std::optional<cv::Point2d> matchShallowCrossing(const cv::Mat& other_grey, const
   for (int attempt = 0; attempt < 2; ++attempt) {
     const double centre_row = geometry.otherRow(role, reference, centre);
     rows.clear();
-    const int centre_column = static_cast<int>(std::lround(centre));
+    const int centre_column = static_cast<int>(detail::roundToLong(centre));
     for (int column = centre_column - half_span; column <= centre_column + half_span; ++column) {
       if (column < 0 || column >= other_grey.cols) continue;
       const double start = centre_row + reference_slope * (column - centre);

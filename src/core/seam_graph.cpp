@@ -1,6 +1,7 @@
 #include "seampilot/core/seam_graph.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -44,29 +45,32 @@ bool isThick(const cv::Mat1b& mask) {
   return false;
 }
 
-int crossingNumber(const Raster& raster, int x, int y) {
-  int transitions = 0;
-  for (int k = 0; k < 8; ++k) {
-    const bool here = raster.at(x + kRingDx[k], y + kRingDy[k]);
-    const bool next = raster.at(x + kRingDx[(k + 1) % 8], y + kRingDy[(k + 1) % 8]);
-    if (!here && next) ++transitions;
-  }
-  return transitions;
+// The eight neighbours of (x, y) as bits, bit k for ring position k (kRingDx, kRingDy).
+unsigned ringCode(const Raster& raster, int x, int y) {
+  const uchar* above = raster.mask.ptr<uchar>(y - 1) + x;
+  const uchar* here = raster.mask.ptr<uchar>(y) + x;
+  const uchar* below = raster.mask.ptr<uchar>(y + 1) + x;
+  return static_cast<unsigned>(above[0] != 0) | static_cast<unsigned>(above[1] != 0) << 1 |
+         static_cast<unsigned>(here[1] != 0) << 2 | static_cast<unsigned>(below[1] != 0) << 3 |
+         static_cast<unsigned>(below[0] != 0) << 4 | static_cast<unsigned>(below[-1] != 0) << 5 |
+         static_cast<unsigned>(here[-1] != 0) << 6 | static_cast<unsigned>(above[-1] != 0) << 7;
 }
 
-int neighbourCount(const Raster& raster, int x, int y) {
-  int count = 0;
-  for (int k = 0; k < 8; ++k) count += raster.at(x + kRingDx[k], y + kRingDy[k]) ? 1 : 0;
-  return count;
+// Transitions from unset to set going once around the ring.
+int crossingNumber(unsigned code) {
+  const unsigned next = ((code >> 1) | (code << 7)) & 0xFFu;  // bit k: ring position k + 1
+  return std::popcount(~code & next & 0xFFu);
 }
+
+int neighbourCount(unsigned code) { return std::popcount(code); }
 
 // Neighbours of (x, y) that are set, 4-neighbours first so walks visit the corner pixel of
 // L-shaped steps instead of cutting it.
 int orderedNeighbours(const Raster& raster, int x, int y, cv::Point out[8]) {
+  const unsigned code = ringCode(raster, x, y);
   int count = 0;
   for (int k : {0, 2, 4, 6, 1, 3, 5, 7}) {
-    const int nx = x + kRingDx[k], ny = y + kRingDy[k];
-    if (raster.at(nx, ny)) out[count++] = {nx, ny};
+    if (code >> k & 1u) out[count++] = {x + kRingDx[k], y + kRingDy[k]};
   }
   return count;
 }
@@ -91,8 +95,9 @@ SeamGraph buildFromRaster(const Raster& raster) {
   constexpr int kJunction = -2;
   std::vector<cv::Point> junction_pixels;
   for (const cv::Point& p : set_pixels) {
-    const int neighbours = neighbourCount(raster, p.x, p.y);
-    const int crossings = crossingNumber(raster, p.x, p.y);
+    const unsigned code = ringCode(raster, p.x, p.y);
+    const int neighbours = neighbourCount(code);
+    const int crossings = crossingNumber(code);
     if (neighbours == 0 || crossings == 1) {
       node_of(p.y, p.x) = static_cast<int>(graph.nodes.size());
       graph.nodes.push_back({cv::Point2d(p), {p}, true});

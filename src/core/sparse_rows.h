@@ -2,6 +2,7 @@
 // seampilot_core: most bytes are zero, so empty runs are skipped a word at a time.
 #pragma once
 
+#include <bit>
 #include <cstdint>
 #include <cstring>
 
@@ -19,7 +20,11 @@ inline int nextSetByte(const std::uint8_t* row, int x, int end) {
   while (x + 8 <= end) {
     std::uint64_t word;
     std::memcpy(&word, row + x, sizeof word);
-    if (word != 0) break;
+    if (word != 0) {
+      // The first set byte is the word's lowest on a little-endian machine.
+      if constexpr (std::endian::native == std::endian::little) return x + std::countr_zero(word) / 8;
+      break;
+    }
     x += 8;
   }
   while (x < end && row[x] == 0) ++x;

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 
+#include "rounding.h"
 #include "seampilot/core/error.h"
 
 namespace seampilot {
@@ -32,12 +33,14 @@ bool sampleProfile(const cv::Mat& grey, int fixed, int centre, int half_window, 
   if (first < 0 || last >= length) return false;
   std::array<float, 2 * kMaxWindow + 1 + 2 * kMargin> raw{};
   const int raw_count = last - first + 1;
+  // The samples are one element apart along a row, one row step apart along a column.
+  const auto stride = static_cast<ptrdiff_t>(kAlongRow ? 1 : grey.step1());
   if (grey.depth() == CV_8U) {
-    for (int i = 0; i < raw_count; ++i)
-      raw[static_cast<size_t>(i)] = kAlongRow ? grey.at<uchar>(fixed, first + i) : grey.at<uchar>(first + i, fixed);
+    const uchar* sample = kAlongRow ? grey.ptr<uchar>(fixed) + first : grey.ptr<uchar>(first) + fixed;
+    for (int i = 0; i < raw_count; ++i, sample += stride) raw[static_cast<size_t>(i)] = *sample;
   } else {
-    for (int i = 0; i < raw_count; ++i)
-      raw[static_cast<size_t>(i)] = kAlongRow ? grey.at<float>(fixed, first + i) : grey.at<float>(first + i, fixed);
+    const float* sample = kAlongRow ? grey.ptr<float>(fixed) + first : grey.ptr<float>(first) + fixed;
+    for (int i = 0; i < raw_count; ++i, sample += stride) raw[static_cast<size_t>(i)] = *sample;
   }
   profile.start = centre - half_window - 1;
   profile.count = 2 * half_window + 3;  // one extra sample each side for the gradient
@@ -58,10 +61,10 @@ double gaussianPeakOffset(double left, double centre, double right) {
     const double denominator = left - 2 * centre + right;
     return denominator >= 0 ? 0.0 : std::clamp(0.5 * (left - right) / denominator, -0.5, 0.5);
   }
-  const double l = std::log(left), c = std::log(centre), r = std::log(right);
-  const double denominator = l - 2 * c + r;
+  // log l - 2 log c + log r and log l - log r, with two logarithms instead of three.
+  const double denominator = std::log((left / centre) * (right / centre));
   if (denominator >= 0) return 0.0;
-  return std::clamp(0.5 * (l - r) / denominator, -0.5, 0.5);
+  return std::clamp(0.5 * std::log(left / right) / denominator, -0.5, 0.5);
 }
 
 // Sub-pixel extremum of sign * gradient over the window's interior, as an image coordinate.
@@ -93,7 +96,7 @@ std::optional<double> refineProfile(const Profile& profile, int centre_index, Se
     auto falling = gradientPeak(profile, -1, 1, profile.count - 2);
     auto strength = [&](std::optional<double> at, double sign) {
       if (!at) return 0.0;
-      const int i = static_cast<int>(std::lround(*at)) - profile.start;
+      const int i = static_cast<int>(detail::roundToLong(*at)) - profile.start;
       return sign * (profile.smoothed[static_cast<size_t>(i + 1)] - profile.smoothed[static_cast<size_t>(i - 1)]);
     };
     const double rise = strength(rising, +1), fall = strength(falling, -1);
@@ -117,7 +120,7 @@ std::optional<double> refineProfile(const Profile& profile, int centre_index, Se
   auto right_flank = gradientPeak(profile, +sign, extreme, profile.count - 2);
   auto flank_strength = [&](const std::optional<double>& at, double s) {
     if (!at) return 0.0;
-    const int i = static_cast<int>(std::lround(*at)) - profile.start;
+    const int i = static_cast<int>(detail::roundToLong(*at)) - profile.start;
     if (i < 1 || i > profile.count - 2) return 0.0;
     return s * (profile.smoothed[static_cast<size_t>(i + 1)] - profile.smoothed[static_cast<size_t>(i - 1)]);
   };
@@ -143,7 +146,7 @@ std::optional<double> refine(const cv::Mat& grey, int fixed, double start, SeamP
   SP_CHECK(grey.channels() == 1 && (grey.depth() == CV_8U || grey.depth() == CV_32F),
            "grey must be 8U or 32F, 1 channel");
   SP_CHECK(options.half_window >= 2 && options.half_window <= kMaxWindow - 2, "half_window out of range");
-  const int centre = static_cast<int>(std::lround(start));
+  const int centre = static_cast<int>(detail::roundToLong(start));
   Profile samples;
   if (!sampleProfile<kAlongRow>(grey, fixed, centre, options.half_window, samples)) return std::nullopt;
   auto position = refineProfile(samples, centre - samples.start, profile);
