@@ -972,10 +972,13 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     candidate.offset = peak_offset;
     // 2. Seeds: pairs at the peak offset, spread along the seam.
     std::vector<std::pair<cv::Point, cv::Point>> pairs;
+    // The other view's edges at the peak offset +-1 px, looked up in the grid (it holds
+    // every indexed edge; the seam's rows are inside it).
+    const auto peak = static_cast<int>(peak_offset);
     for (const auto& p : ordered_pixels) {
-      const auto row = other_edges.row(p.y);
-      auto it = std::lower_bound(row.begin(), row.end(), static_cast<int>(std::floor(p.x + peak_offset - 1)));
-      for (; it != row.end() && *it <= p.x + peak_offset + 1; ++it) pairs.push_back({p, {*it, p.y}});
+      for (int x = std::max(p.x + peak - 1, window_x0); x <= std::min(p.x + peak + 1, window_x1); ++x) {
+        if (grid[grid_index(x, p.y)] != 0) pairs.push_back({p, {x, p.y}});
+      }
     }
     if (pairs.empty()) return candidate;
     const size_t seed_count = std::min<size_t>(static_cast<size_t>(options.max_seeds), pairs.size());

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/imgproc.hpp>
+#include <cstdlib>
 #include <optional>
 
 #include "scene_fixtures.h"
@@ -167,6 +168,17 @@ std::vector<test::ErrorStats> runStereo(SeamShape shape, SeamStyle style, std::o
             if (t) points.push_back(t->camera_point);
           }
         const auto error = test::errorAgainst(points, truth);
+        if (std::getenv("SP_DUMP")) {
+          for (const auto& polyline : correspondence->polylines)
+            for (const auto& point : polyline) {
+              auto t = geometry.triangulate(ViewRole::kLeft, point.reference, point.other);
+              if (!t) continue;
+              // true disparity: project the nearest truth point
+              std::printf("P %.2f %.2f %.3f %.3f %d %.3f %.3f\n", point.reference.x, point.reference.y, point.offset,
+                          point.measured_offset, point.interpolated ? 1 : 0, point.fit_residual_px,
+                          test::errorAgainst({t->camera_point}, truth).max);
+            }
+        }
         std::printf("stereo %s/%s: %zu points, rms %.3f, max %.3f, dropped %d\n", toString(shape).c_str(),
                     toString(style).c_str(), error.count, error.rms, error.max, correspondence->dropped_points);
         errors.push_back(error);
@@ -278,6 +290,16 @@ TEST(Correspondence, PsvsTJunctionCoversBarAndStem) {
 
 // Cases that do not yet meet the targets (issue 3 stays open for them; the numbers are in
 // docs/performance.md). Run with --gtest_also_run_disabled_tests.
+TEST(Correspondence, DISABLED_Probe) {
+  const char* shape = std::getenv("SP_SHAPE");
+  const std::string name = shape ? shape : "straight";
+  SeamShape s = name == "arc" ? SeamShape::kArc : name == "square" ? SeamShape::kSquare : name == "polyline" ? SeamShape::kPolyline : SeamShape::kStraight;
+  const char* style = std::getenv("SP_STYLE");
+  const SeamStyle st = style && std::string(style) == "line" ? SeamStyle::kDarkLine : SeamStyle::kStepEdge;
+  if (std::getenv("SP_PSVS")) expectTargets(errorsOf(runPsvs({s, st}, false)), "psvs probe");
+  else expectTargets(runStereo(s, st), "stereo probe");
+}
+
 TEST(Correspondence, DISABLED_StereoKnownGaps) {
   expectTargets(runStereo(SeamShape::kPolyline, SeamStyle::kDarkLine), "stereo line polyline");
   // The dark line 12 deg from the scanlines: 0.24 mm RMS, but the skeleton's tail at one end
