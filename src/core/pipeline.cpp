@@ -195,10 +195,13 @@ void zhangSuenThin(const cv::Mat& binary, cv::Mat& out) {
     }
     return table;
   }();
-  auto codeAt = [&offsets, pixels = image.data()](int index) {
-    int code = 0;
-    for (int k = 0; k < 8; ++k) code |= pixels[index + offsets[static_cast<std::size_t>(k)]] << k;
-    return code;
+  // Written out (the loop over `offsets` is not unrolled: the stride is a run-time value).
+  auto codeAt = [stride, pixels = image.data()](int index) {
+    const std::uint8_t* above = pixels + index - stride;
+    const std::uint8_t* here = pixels + index;
+    const std::uint8_t* below = pixels + index + stride;
+    return above[0] | above[1] << 1 | here[1] << 2 | below[1] << 3 | below[0] << 4 | below[-1] << 5 | here[-1] << 6 |
+           above[-1] << 7;
   };
 
   // Contour pixels start in both lists (a pixel with all 8 neighbours set is never deletable).
@@ -236,13 +239,11 @@ void zhangSuenThin(const cv::Mat& binary, cv::Mat& out) {
       for (int index : deleted) {
         for (int offset : offsets) {
           const auto neighbour = static_cast<std::size_t>(index + offset);
-          if (!image[neighbour]) continue;
-          for (int k = 0; k < 2; ++k) {
-            const auto neighbour_bit = static_cast<std::uint8_t>(1 << k);
-            if (listed[neighbour] & neighbour_bit) continue;
-            listed[neighbour] |= neighbour_bit;
-            lists[static_cast<std::size_t>(k)].push_back(index + offset);
-          }
+          if (!image[neighbour] || listed[neighbour] == 3) continue;
+          const auto missing = static_cast<std::uint8_t>(~listed[neighbour] & 3);
+          listed[neighbour] = 3;
+          if (missing & 1) lists[0].push_back(index + offset);
+          if (missing & 2) lists[1].push_back(index + offset);
         }
       }
     }
@@ -1111,9 +1112,11 @@ bool isBinaryImage(const cv::Mat& image) {
   if (image.empty() || image.type() != CV_8UC1) return false;
   for (int y = 0; y < image.rows; ++y) {
     const std::uint8_t* row = image.ptr<std::uint8_t>(y);
-    bool ok = true;
-    for (int x = 0; x < image.cols; ++x) ok &= (row[x] == 0) | (row[x] == 255);
-    if (!ok) return false;
+    // v + 1 (mod 256) is 1 or 0 exactly for v = 0 or 255: byte arithmetic the compiler
+    // vectorizes.
+    std::uint8_t other = 0;
+    for (int x = 0; x < image.cols; ++x) other |= static_cast<std::uint8_t>(row[x] + 1) & 0xFE;
+    if (other != 0) return false;
   }
   return true;
 }

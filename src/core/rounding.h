@@ -6,6 +6,8 @@ namespace seampilot::detail {
 
 // Nearest integer, halves away from zero, as std::lround for the finite pixel positions
 // it is used on.
-inline long roundToLong(double x) { return static_cast<long>(x < 0 ? x - 0.5 : x + 0.5); }
+inline long roundToLong(double x) {
+  return static_cast<long>(x < 0 ? x - 0.5 : x + 0.5);
+}
 
 }  // namespace seampilot::detail

@@ -62,7 +62,9 @@ int crossingNumber(unsigned code) {
   return std::popcount(~code & next & 0xFFu);
 }
 
-int neighbourCount(unsigned code) { return std::popcount(code); }
+int neighbourCount(unsigned code) {
+  return std::popcount(code);
+}
 
 // Neighbours of (x, y) that are set, 4-neighbours first so walks visit the corner pixel of
 // L-shaped steps instead of cutting it.
