@@ -367,6 +367,33 @@ constexpr double kMadGateFactor = 3.0 * 1.4826;
 constexpr double kMinOffsetGatePx = 2.0;
 constexpr double kMinResidualGatePx = 0.4;
 
+// The shape of a window's positions from their scatter (covariance) matrix: planar when
+// they spread across their main direction (the affine fit in u and v is then determined),
+// else the main direction, the larger eigenvalue's eigenvector.
+struct ScatterShape {
+  bool planar = false;
+  double axis_x = 1, axis_y = 0;
+};
+ScatterShape scatterShape(size_t n, double sxx, double sxy, double syy) {
+  // Eigenvalues of the scatter; the main axis is the larger one's eigenvector.
+  const double half_trace = 0.5 * (sxx + syy);
+  const double root = std::hypot(0.5 * (sxx - syy), sxy);
+  const double smallest = half_trace - root, largest = half_trace + root;
+  ScatterShape shape;
+  shape.planar = n >= 4 && smallest > 0.5;  // px^2 across the main direction
+  if (std::abs(sxy) > 1e-12) {
+    shape.axis_x = largest - syy;
+    shape.axis_y = sxy;
+    const double norm = std::hypot(shape.axis_x, shape.axis_y);
+    shape.axis_x /= norm;
+    shape.axis_y /= norm;
+  } else if (syy > sxx) {
+    shape.axis_x = 0;
+    shape.axis_y = 1;
+  }
+  return shape;
+}
+
 // fitOffset's first round when it keeps every point (all offsets within kMinOffsetGatePx of
 // each other), from sums taken in one pass over the window, positions relative to the
 // point fitted at. The caller then checks the residuals: when every one is within
@@ -402,22 +429,10 @@ class WindowSums {
     const double mean_u = su_ / count, mean_v = sv_ / count;
     const double sxx = suu_ / count - mean_u * mean_u, sxy = suv_ / count - mean_u * mean_v,
                  syy = svv_ / count - mean_v * mean_v;
-    const double half_trace = 0.5 * (sxx + syy);
-    const double root = std::hypot(0.5 * (sxx - syy), sxy);
-    const double smallest = half_trace - root, largest = half_trace + root;
-    planar_ = n_ >= 4 && smallest > 0.5;
-    axis_x_ = 1;
-    axis_y_ = 0;
-    if (std::abs(sxy) > 1e-12) {
-      axis_x_ = largest - syy;
-      axis_y_ = sxy;
-      const double norm = std::hypot(axis_x_, axis_y_);
-      axis_x_ /= norm;
-      axis_y_ /= norm;
-    } else if (syy > sxx) {
-      axis_x_ = 0;
-      axis_y_ = 1;
-    }
+    const ScatterShape shape = scatterShape(n_, sxx, sxy, syy);
+    planar_ = shape.planar;
+    axis_x_ = shape.axis_x;
+    axis_y_ = shape.axis_y;
     double normal[6], rhs[3];
     normal[0] = count;
     if (planar_) {
@@ -500,22 +515,9 @@ LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<
   sxx /= static_cast<double>(n);
   sxy /= static_cast<double>(n);
   syy /= static_cast<double>(n);
-  // Eigenvalues of the scatter; the main axis is the larger one's eigenvector.
-  const double half_trace = 0.5 * (sxx + syy);
-  const double root = std::hypot(0.5 * (sxx - syy), sxy);
-  const double smallest = half_trace - root, largest = half_trace + root;
-  const bool planar = n >= 4 && smallest > 0.5;  // px^2 across the main direction
-  double axis_x = 1, axis_y = 0;
-  if (std::abs(sxy) > 1e-12) {
-    axis_x = largest - syy;
-    axis_y = sxy;
-    const double norm = std::hypot(axis_x, axis_y);
-    axis_x /= norm;
-    axis_y /= norm;
-  } else if (syy > sxx) {
-    axis_x = 0;
-    axis_y = 1;
-  }
+  const ScatterShape shape = scatterShape(n, sxx, sxy, syy);
+  const bool planar = shape.planar;
+  const double axis_x = shape.axis_x, axis_y = shape.axis_y;
   const int parameters = planar ? 3 : 2;
   // Design rows relative to `at`: (1, du, dv) or (1, along, 0).
   auto& inlier = scratch.inlier;
