@@ -3,9 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <cstdlib>
 #include <optional>
 
 #include "scene_fixtures.h"
@@ -71,26 +69,6 @@ std::vector<Measured> runPsvs(const PsvsCase& c, bool click_left_copy, std::stri
         auto triangulated = geometry.triangulate(correspondence->reference_role, point.reference, point.other);
         if (triangulated) points.push_back(triangulated->camera_point);
       }
-    }
-    if (std::getenv("SP_DUMP")) {
-      for (const auto& polyline : correspondence->polylines)
-        for (const auto& point : polyline) {
-          auto t = geometry.triangulate(correspondence->reference_role, point.reference, point.other);
-          if (!t) continue;
-          Eigen::Vector3d best = truth.points[0];
-          double best_d = 1e18;
-          const size_t count = truth.points.size();
-          for (size_t k = 0; k + (truth.closed ? 0 : 1) < count; ++k) {
-            const Eigen::Vector3d a = truth.points[k], b = truth.points[(k + 1) % count];
-            const double tt = std::clamp((t->camera_point - a).dot(b - a) / std::max((b - a).squaredNorm(), 1e-12), 0.0, 1.0);
-            const Eigen::Vector3d q = a + tt * (b - a);
-            if ((t->camera_point - q).norm() < best_d) { best_d = (t->camera_point - q).norm(); best = q; }
-          }
-          const Eigen::Vector3d e = t->camera_point - best;
-          std::printf("P %.2f %.2f %.3f %.3f %d %.3f %.3f %.3f %.3f %.3f\n", point.reference.x, point.reference.y, point.offset,
-                      point.measured_offset, point.interpolated ? 1 : 0, point.fit_residual_px,
-                      test::errorAgainst({t->camera_point}, truth).max, e.x(), e.y(), e.z());
-        }
     }
     // A T-junction's bar and stem are one connected edge: a click picks both.
     const bool junction = c.shape == SeamShape::kTJunction;
@@ -177,31 +155,6 @@ std::vector<test::ErrorStats> runStereo(SeamShape shape, SeamStyle style, std::o
         const cv::Point2d rectified_click = rectifier.rectifiedFromLeft({click.x(), click.y()});
         const auto seam = test::componentNear(left_edges, rectified_click);
         EXPECT_GT(seam.size(), 20u);
-        if (const char* save = std::getenv("SP_SAVE")) {
-          int x0, y0, w, h;
-          std::sscanf(save, "%d,%d,%d,%d", &x0, &y0, &w, &h);
-          const cv::Rect box(x0, y0, w, h);
-          cv::Mat crop;
-          cv::cvtColor(pair->left(box), crop, cv::COLOR_GRAY2BGR);
-          for (int y = 0; y < h; ++y)
-            for (int x = 0; x < w; ++x)
-              if (left_edges(y0 + y, x0 + x)) crop.at<cv::Vec3b>(y, x) = {0, 0, 255};
-          for (const auto& q : seam)
-            if (box.contains(q)) crop.at<cv::Vec3b>(q.y - y0, q.x - x0) = {0, 255, 0};
-          // the true seam
-          for (const auto& point : truth.points) {
-            const Eigen::Vector2d pix = scene.stereo->left.project(point);
-            const cv::Point2d r = rectifier.rectifiedFromLeft({pix.x(), pix.y()});
-            const cv::Point q(cvRound(r.x), cvRound(r.y));
-            if (box.contains(q)) crop.at<cv::Vec3b>(q.y - y0, q.x - x0) = {255, 0, 0};
-          }
-          cv::Mat big;
-          cv::resize(crop, big, {}, 12, 12, cv::INTER_NEAREST);
-          cv::imwrite("/tmp/probe_crop.png", big);
-          cv::Mat grey_big;
-          cv::resize(pair->left(box), grey_big, {}, 12, 12, cv::INTER_NEAREST);
-          cv::imwrite("/tmp/probe_grey.png", grey_big);
-        }
         auto correspondence = correspondSeam({pair->left, pair->right, left_edges, right_edges}, seam, geometry);
         if (!correspondence) {
           ADD_FAILURE() << correspondence.message();
@@ -214,17 +167,6 @@ std::vector<test::ErrorStats> runStereo(SeamShape shape, SeamStyle style, std::o
             if (t) points.push_back(t->camera_point);
           }
         const auto error = test::errorAgainst(points, truth);
-        if (std::getenv("SP_DUMP")) {
-          for (const auto& polyline : correspondence->polylines)
-            for (const auto& point : polyline) {
-              auto t = geometry.triangulate(ViewRole::kLeft, point.reference, point.other);
-              if (!t) continue;
-              // true disparity: project the nearest truth point
-              std::printf("P %.2f %.2f %.3f %.3f %d %.3f %.3f\n", point.reference.x, point.reference.y, point.offset,
-                          point.measured_offset, point.interpolated ? 1 : 0, point.fit_residual_px,
-                          test::errorAgainst({t->camera_point}, truth).max);
-            }
-        }
         std::printf("stereo %s/%s: %zu points, rms %.3f, max %.3f, dropped %d\n", toString(shape).c_str(),
                     toString(style).c_str(), error.count, error.rms, error.max, correspondence->dropped_points);
         errors.push_back(error);
@@ -336,16 +278,6 @@ TEST(Correspondence, PsvsTJunctionCoversBarAndStem) {
 
 // Cases that do not yet meet the targets (issue 3 stays open for them; the numbers are in
 // docs/performance.md). Run with --gtest_also_run_disabled_tests.
-TEST(Correspondence, DISABLED_Probe) {
-  const char* shape = std::getenv("SP_SHAPE");
-  const std::string name = shape ? shape : "straight";
-  SeamShape s = name == "arc" ? SeamShape::kArc : name == "square" ? SeamShape::kSquare : name == "polyline" ? SeamShape::kPolyline : SeamShape::kStraight;
-  const char* style = std::getenv("SP_STYLE");
-  const SeamStyle st = style && std::string(style) == "line" ? SeamStyle::kDarkLine : SeamStyle::kStepEdge;
-  if (std::getenv("SP_PSVS")) expectTargets(errorsOf(runPsvs({s, st}, false)), "psvs probe");
-  else expectTargets(runStereo(s, st), "stereo probe");
-}
-
 TEST(Correspondence, DISABLED_StereoKnownGaps) {
   expectTargets(runStereo(SeamShape::kPolyline, SeamStyle::kDarkLine), "stereo line polyline");
   // The dark line 12 deg from the scanlines: 0.24 mm RMS, but the skeleton's tail at one end
