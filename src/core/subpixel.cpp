@@ -19,7 +19,7 @@ constexpr std::array<float, 7> kGauss = {0.00443305f, 0.05400558f, 0.24203623f, 
 struct Profile {
   int start = 0;  // image coordinate of sample 0 of `smoothed`
   int count = 0;
-  std::array<float, 2 * kMaxWindow + 1> smoothed{};
+  std::array<float, 2 * kMaxWindow + 1> smoothed;  // the first `count` are set by sampleProfile
 };
 
 // Samples a line of the image (row or column) around `centre`, smoothed. False when the
@@ -31,7 +31,7 @@ bool sampleProfile(const cv::Mat& grey, int fixed, int centre, int half_window, 
   if (fixed < 0 || fixed >= limit) return false;
   const int first = centre - half_window - kMargin, last = centre + half_window + kMargin;
   if (first < 0 || last >= length) return false;
-  std::array<float, 2 * kMaxWindow + 1 + 2 * kMargin> raw{};
+  std::array<float, 2 * kMaxWindow + 1 + 2 * kMargin> raw;  // the first raw_count are set below
   const int raw_count = last - first + 1;
   // The samples are one element apart along a row, one row step apart along a column.
   const auto stride = static_cast<ptrdiff_t>(kAlongRow ? 1 : grey.step1());
