@@ -146,6 +146,21 @@ Status runMorphology(const StepContext& context, const cv::Mat& in, cv::Mat& out
 
 }  // namespace
 
+namespace {
+
+// out[x] = 1 where row[x] is set and not all of its 8 neighbours are, for x in 1..cols (the
+// rows are 0/1 with a zero border). Restrict-qualified: the compiler may then vectorize.
+void markContour(const std::uint8_t* __restrict above, const std::uint8_t* __restrict row,
+                 const std::uint8_t* __restrict below, std::uint8_t* __restrict out, int cols) {
+  for (int x = 1; x <= cols; ++x) {
+    const auto surrounded = static_cast<std::uint8_t>(above[x - 1] & above[x] & above[x + 1] & row[x - 1] & row[x + 1] &
+                                                      below[x - 1] & below[x] & below[x + 1]);
+    out[x] = static_cast<std::uint8_t>(row[x] & ~surrounded & 1);
+  }
+}
+
+}  // namespace
+
 // Zhang-Suen thinning (Zhang & Suen 1984, as cv::ximgproc::thinning THINNING_ZHANGSUEN) on a
 // zero-padded copy, so pixels on the image border thin too. Only pixels whose neighbourhood
 // changed are looked at again: each sub-iteration has its own list, a pixel leaves it once
@@ -161,6 +176,7 @@ void zhangSuenThin(const cv::Mat& binary, cv::Mat& out) {
     std::vector<std::uint8_t> listed;  // bit k: in lists[k]
     std::array<std::vector<int>, 2> lists;
     std::vector<int> deleted;
+    std::vector<std::uint8_t> contour;  // one row
   };
   thread_local Scratch scratch;
   auto& image = scratch.image;
@@ -204,16 +220,22 @@ void zhangSuenThin(const cv::Mat& binary, cv::Mat& out) {
            above[-1] << 7;
   };
 
-  // Contour pixels start in both lists (a pixel with all 8 neighbours set is never deletable).
+  // Contour pixels start in both lists (a pixel with all 8 neighbours set is never
+  // deletable). A row's contour is found with byte operations over the whole row (the
+  // pixels are 0 or 1; the loop vectorizes), then listed in raster order.
+  auto& contour = scratch.contour;
+  contour.assign(static_cast<std::size_t>(stride), 0);
   for (int y = 1; y <= rows; ++y) {
+    const std::uint8_t* above = image.data() + (y - 1) * stride;
     const std::uint8_t* row = image.data() + y * stride;
-    for (int x = detail::nextSetByte(row, 1, cols + 1); x <= cols; x = detail::nextSetByte(row, x + 1, cols + 1)) {
+    const std::uint8_t* below = image.data() + (y + 1) * stride;
+    markContour(above, row, below, contour.data(), cols);
+    for (int x = detail::nextSetByte(contour.data(), 1, cols + 1); x <= cols;
+         x = detail::nextSetByte(contour.data(), x + 1, cols + 1)) {
       const int index = y * stride + x;
-      if (codeAt(index) != 0xFF) {
-        lists[0].push_back(index);
-        lists[1].push_back(index);
-        listed[static_cast<std::size_t>(index)] = 3;
-      }
+      lists[0].push_back(index);
+      lists[1].push_back(index);
+      listed[static_cast<std::size_t>(index)] = 3;
     }
   }
   bool changed = true;
