@@ -1,9 +1,12 @@
 #include "seampilot/core/path_io.h"
 
 #include <Eigen/Geometry>
+#include <array>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -25,13 +28,56 @@ double deg(double radians) {
   return radToDeg(radians);
 }
 
-// std::to_chars: exactly rounded like printf("%.*f"), without printf's positional-argument
-// path (the text writer's hot spot: ~3,000 instructions a number with snprintf).
-std::string fixed(double value, int decimals) {
-  char buffer[64];
+}  // namespace
+
+// Written as std::to_chars(fixed) (printf's "%.*f") writes it: the exact binary value
+// rounded to `decimals` digits. Usually by integer arithmetic (std::to_chars took ~600
+// instructions a number, the text writer's hot spot): |value| * 10^decimals is within half
+// an ulp of the exact product, so when it is more than an ulp from a rounding boundary its
+// nearest integer is the exact product's. Near a boundary (and for ties, large or non-finite
+// values) std::to_chars decides.
+void appendFixed(std::string& out, double value, int decimals) {
+  static constexpr std::array<double, 7> kScales = {1, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6};
+  static constexpr std::array<std::uint64_t, 7> kIntegerScales = {1, 10, 100, 1000, 10000, 100000, 1000000};
+  if (decimals >= 0 && decimals <= 6 && std::isfinite(value) && std::abs(value) < 1e9) {
+    const auto index = static_cast<size_t>(decimals);
+    const double scaled = std::abs(value) * kScales[index];
+    const double whole = std::floor(scaled);
+    const double fraction = scaled - whole;  // exact
+    const double ulp = std::nextafter(scaled, std::numeric_limits<double>::infinity()) - scaled;
+    if (std::abs(fraction - 0.5) > ulp) {
+      const std::uint64_t units = static_cast<std::uint64_t>(whole) + (fraction > 0.5 ? 1 : 0);
+      char buffer[32];
+      char* end = buffer;
+      if (std::signbit(value)) *end++ = '-';
+      end = std::to_chars(end, buffer + sizeof buffer, units / kIntegerScales[index]).ptr;
+      if (decimals > 0) {
+        *end++ = '.';
+        std::uint64_t digits = units % kIntegerScales[index];
+        for (int k = decimals - 1; k >= 0; --k) {
+          end[k] = static_cast<char>('0' + digits % 10);
+          digits /= 10;
+        }
+        end += decimals;
+      }
+      out.append(buffer, end);
+      return;
+    }
+  }
+  char buffer[350];  // DBL_MAX in fixed notation with 6 decimals fits
   const auto [end, error] = std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::fixed, decimals);
-  if (error != std::errc()) return std::isnan(value) ? "nan" : (value > 0 ? "inf" : "-inf");
-  return std::string(buffer, end);
+  if (error != std::errc()) {
+    out += std::isnan(value) ? "nan" : (value > 0 ? "inf" : "-inf");
+    return;
+  }
+  out.append(buffer, end);
+}
+
+namespace {
+std::string fixed(double value, int decimals) {
+  std::string text;
+  appendFixed(text, value, decimals);
+  return text;
 }
 }  // namespace
 
@@ -39,9 +85,13 @@ std::string formatPathText(const std::vector<SeamPath>& paths) {
   std::string out;
   for (const auto& path : paths) {
     for (const auto& p : path.points) {
-      out += fixed(p.position.x(), 4) + " " + fixed(p.position.y(), 4) + " " + fixed(p.position.z(), 4) + " " +
-             fixed(deg(p.angles.yaw), 4) + " " + fixed(deg(p.angles.pitch), 4) + " " + fixed(deg(p.angles.roll), 4) +
-             "\n";
+      const double values[6] = {p.position.x(),    p.position.y(),      p.position.z(),
+                                deg(p.angles.yaw), deg(p.angles.pitch), deg(p.angles.roll)};
+      for (int k = 0; k < 6; ++k) {
+        if (k > 0) out += ' ';
+        appendFixed(out, values[k], 4);
+      }
+      out += '\n';
     }
   }
   return out;

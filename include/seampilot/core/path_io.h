@@ -20,6 +20,11 @@ namespace seampilot {
 enum class PathFormat { kText, kCsv, kJson };
 Result<PathFormat> pathFormatFromString(const std::string& name);  // "txt", "csv", "json"
 
+// Appends `value` with `decimals` digits after the point, character for character what
+// std::to_chars(value, std::chars_format::fixed, decimals) writes (printf's "%.*f"); "nan",
+// "inf" or "-inf" for non-finite values.
+void appendFixed(std::string& out, double value, int decimals);
+
 std::string formatPathText(const std::vector<SeamPath>& paths);
 std::string formatPathCsv(const std::vector<SeamPath>& paths);
 std::string formatPathJson(const std::vector<SeamPath>& paths);
