@@ -261,18 +261,13 @@ class ScratchGrid {
  public:
   explicit ScratchGrid(size_t size) {
     Storage& storage = threadStorage();
-    if (!storage.in_use) {
-      storage.in_use = true;
-      shared_ = &storage;
-      if (storage.cells.size() < size) storage.cells.resize(size, 0);
-      cells_ = storage.cells.data();
-    } else {  // nested use on one thread: a grid of its own
-      own_.assign(size, 0);
-      cells_ = own_.data();
-    }
+    SP_CHECK(!storage.in_use, "one scratch grid per thread at a time");
+    storage.in_use = true;
+    shared_ = &storage;
+    if (storage.cells.size() < size) storage.cells.resize(size, 0);
+    cells_ = storage.cells.data();
   }
   ~ScratchGrid() {
-    if (!shared_) return;
     for (size_t index : set_) cells_[index] = 0;
     shared_->in_use = false;
   }
@@ -299,7 +294,6 @@ class ScratchGrid {
     return storage;
   }
   Storage* shared_ = nullptr;
-  std::vector<uchar> own_;
   uchar* cells_ = nullptr;
   std::vector<size_t> set_;
 };
@@ -1366,8 +1360,8 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         // closed seam with fewer than 2 reach + 1 measurements takes some twice (the
         // gathering below keeps that).
         if (!polyline.closed || 2 * reach < m) {
-          long lo = polyline.closed ? start - reach : std::max(0L, start - reach);
-          long hi = polyline.closed ? start + reach : std::min(m, start + reach);
+          const long lo = polyline.closed ? start - reach : std::max(0L, start - reach);
+          const long hi = polyline.closed ? start + reach : std::min(m, start + reach);
           std::array<std::pair<long, long>, 2> runs{{{lo, hi}, {0, 0}}};
           if (lo < 0) runs = {{{lo + m, m}, {0, hi}}};
           if (hi > m) runs = {{{lo, m}, {0, hi - m}}};

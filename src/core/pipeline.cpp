@@ -144,10 +144,6 @@ Status runMorphology(const StepContext& context, const cv::Mat& in, cv::Mat& out
   return Status::ok();
 }
 
-}  // namespace
-
-namespace {
-
 // out[x] = 1 where row[x] is set and not all of its 8 neighbours are, for x in 1..cols (the
 // rows are 0/1 with a zero border). Restrict-qualified: the compiler may then vectorize.
 void markContour(const std::uint8_t* __restrict above, const std::uint8_t* __restrict row,

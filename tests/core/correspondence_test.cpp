@@ -5,6 +5,7 @@
 
 #include <opencv2/imgproc.hpp>
 #include <optional>
+#include <thread>
 
 #include "scene_fixtures.h"
 #include "seampilot/core/rectification.h"
@@ -293,6 +294,36 @@ TEST(Correspondence, DISABLED_PsvsKnownGaps) {
   expectTargets(errorsOf(runPsvs({SeamShape::kTJunction, SeamStyle::kDarkLine}, false)), "psvs line tjunction");
   for (SeamShape shape : {SeamShape::kStraight, SeamShape::kSquare}) {
     expectTargets(errorsOf(runPsvs({shape, SeamStyle::kStepEdge}, false)), "psvs step " + toString(shape));
+  }
+}
+
+// The propagation grid is reused on a thread and cleared cell by cell: a correspondence run
+// after another one (a different seam, a different image) must give what it gives on a
+// thread that never ran one.
+TEST(Correspondence, ScratchReusedOnAThreadLeavesNoTrace) {
+  auto run = [](SeamShape shape) {
+    SynthesisOptions options;
+    options.scene.shape = shape;
+    const SynthesizedScene scene = synthesize(options);
+    const cv::Mat grey8 = toGrey8(scene.complex);
+    const cv::Mat1b edges = test::edgesForStyle(grey8, SeamStyle::kDarkLine);
+    const PsvsMatchGeometry geometry(*scene.psvs);
+    const auto& truth = scene.ground_truth.seams.front();
+    const auto click = geometry.model().project(truth.points[truth.points.size() / 2])->right;
+    return correspondSeam({grey8, grey8, edges, edges}, test::componentNear(edges, {click.x(), click.y()}), geometry);
+  };
+  Result<SeamCorrespondence> fresh = Status::error("not run");
+  std::thread([&] { fresh = run(SeamShape::kArc); }).join();
+  ASSERT_TRUE(run(SeamShape::kPolyline));
+  const auto reused = run(SeamShape::kArc);
+  ASSERT_TRUE(fresh) << fresh.message();
+  ASSERT_TRUE(reused) << reused.message();
+  EXPECT_EQ(reused->other_pixels, fresh->other_pixels);
+  ASSERT_EQ(reused->pointCount(), fresh->pointCount());
+  for (size_t k = 0; k < fresh->polylines.size(); ++k) {
+    for (size_t i = 0; i < fresh->polylines[k].size(); ++i) {
+      EXPECT_EQ(reused->polylines[k][i].other, fresh->polylines[k][i].other);
+    }
   }
 }
 
