@@ -616,19 +616,19 @@ LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<
   return fit;
 }
 
-std::optional<double> refineTwice(const cv::Mat& grey, bool along_row, int fixed, double start, SeamProfile profile,
-                                  const SubpixelOptions& options) {
-  auto first = along_row ? refineAlongRow(grey, fixed, start, profile, options)
-                         : refineAlongColumn(grey, fixed, start, profile, options);
+std::optional<SubpixelCrossing> refineTwice(const cv::Mat& grey, bool along_row, int fixed, double start,
+                                            SeamProfile profile, const SubpixelOptions& options) {
+  auto first = along_row ? measureAlongRow(grey, fixed, start, profile, options)
+                         : measureAlongColumn(grey, fixed, start, profile, options);
   if (!first) return std::nullopt;
   // Re-centred on the same pixel, the profile and so the result would be the same.
-  if (detail::roundToLong(*first) == detail::roundToLong(start)) {
-    if (std::abs(*first - start) > options.half_window) return std::nullopt;
+  if (detail::roundToLong(first->position) == detail::roundToLong(start)) {
+    if (std::abs(first->position - start) > options.half_window) return std::nullopt;
     return first;
   }
-  auto second = along_row ? refineAlongRow(grey, fixed, *first, profile, options)
-                          : refineAlongColumn(grey, fixed, *first, profile, options);
-  if (!second || std::abs(*second - start) > options.half_window) return std::nullopt;
+  auto second = along_row ? measureAlongRow(grey, fixed, first->position, profile, options)
+                          : measureAlongColumn(grey, fixed, first->position, profile, options);
+  if (!second || std::abs(second->position - start) > options.half_window) return std::nullopt;
   return second;
 }
 
@@ -637,18 +637,23 @@ std::optional<double> refineAtRow(const cv::Mat& grey, double row, double start,
                                   const SubpixelOptions& options) {
   const int row_floor = static_cast<int>(std::floor(row));
   const double fraction = row - row_floor;
-  if (fraction < 1e-3) return refineTwice(grey, true, row_floor, start, profile, options);
-  if (fraction > 1 - 1e-3) return refineTwice(grey, true, row_floor + 1, start, profile, options);
+  if (fraction < 1e-3 || fraction > 1 - 1e-3) {
+    const auto crossing = refineTwice(grey, true, fraction < 1e-3 ? row_floor : row_floor + 1, start, profile, options);
+    if (!crossing) return std::nullopt;
+    return crossing->position;
+  }
   auto a = refineTwice(grey, true, row_floor, start, profile, options);
   auto b = refineTwice(grey, true, row_floor + 1, start, profile, options);
   if (!a || !b) return std::nullopt;
-  return (1 - fraction) * *a + fraction * *b;
+  return (1 - fraction) * a->position + fraction * b->position;
 }
 
 struct ReferenceSample {
   cv::Point2d position;
   cv::Point2d normal;
-  double contrast = 0;  // across the seam at `position` (see crossContrast)
+  // Across the seam at `position`: a step's signed grey-level step (crossContrast), a
+  // line's weaker flank gradient (subpixel.h; 0 where no line was found).
+  double contrast = 0;
   bool steep = false;
   bool refined = false;       // steep: the column refined along the row
   bool row_refined = false;   // not steep: the row refined along the column
@@ -796,8 +801,9 @@ double crossContrast(const cv::Mat& grey, const cv::Point2d& position, const cv:
 
 // A step seam keeps one polarity and about one contrast along its length (the plate's
 // texture varies it by a fraction); the texture edges an edge detector joins to it (hooks
-// at its ends, spurs) do not. Samples below half the seam's median contrast, or of the
-// other polarity, are off the seam.
+// at its ends, spurs) do not. Nor does a dark line's skeleton where it runs past the line's
+// end into a darker patch of texture (a tail a fifth to a half as strong). Samples below
+// half the seam's median contrast, or of the other polarity, are off the seam.
 void markOffSeamSamples(std::vector<std::vector<ReferenceSample>>& samples) {
   std::vector<double> contrasts;
   for (const auto& polyline : samples)
@@ -1052,16 +1058,21 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
       const cv::Point2d tangent = tangentAt(polyline.pixels, i, polyline.closed);
       sample.normal = {-tangent.y, tangent.x};
       sample.steep = std::abs(tangent.y) >= min_sine;
+      double line_strength = 0;  // no line feature found here
       if (sample.steep) {
         if (auto u = refineTwice(images.reference_grey, true, p.y, p.x, profile, options.subpixel)) {
-          sample.position.x = *u;
+          sample.position.x = u->position;
           sample.refined = true;
+          line_strength = u->strength;
         }
       } else if (auto v = refineTwice(images.reference_grey, false, p.x, p.y, profile, options.subpixel)) {
-        sample.position.y = *v;
+        sample.position.y = v->position;
         sample.row_refined = true;
+        line_strength = v->strength;
       }
-      sample.contrast = crossContrast(images.reference_grey, sample.position, sample.normal, profile);
+      sample.contrast = profile == SeamProfile::kStep
+                            ? crossContrast(images.reference_grey, sample.position, sample.normal, profile)
+                            : line_strength;
     }
   }
   markOffSeamSamples(reference);

@@ -88,7 +88,7 @@ std::optional<double> gradientPeak(const Profile& profile, double sign, int from
   return profile.start + best + offset;
 }
 
-std::optional<double> refineProfile(const Profile& profile, int centre_index, SeamProfile kind) {
+std::optional<SubpixelCrossing> refineProfile(const Profile& profile, int centre_index, SeamProfile kind) {
   constexpr double kMinContrast = 2.0;  // grey levels per px: below it there is no feature
   if (kind == SeamProfile::kStep) {
     // The strongest gradient of either sign.
@@ -101,7 +101,8 @@ std::optional<double> refineProfile(const Profile& profile, int centre_index, Se
     };
     const double rise = strength(rising, +1), fall = strength(falling, -1);
     if (std::max(rise, fall) < kMinContrast) return std::nullopt;
-    return rise >= fall ? rising : falling;
+    // Gradients are differences over two samples: halved to grey levels per px.
+    return rise >= fall ? SubpixelCrossing{*rising, rise / 2} : SubpixelCrossing{*falling, fall / 2};
   }
   const double sign = kind == SeamProfile::kDarkLine ? 1.0 : -1.0;  // sign * (value - background) < 0 in the line
   // Extremum of the line (minimum of sign * value).
@@ -128,7 +129,8 @@ std::optional<double> refineProfile(const Profile& profile, int centre_index, Se
   if (left_strength < kMinContrast || right_strength < kMinContrast) return std::nullopt;
   // Both flanks must be of comparable strength, else this is a step, not a line.
   if (std::min(left_strength, right_strength) < 0.35 * std::max(left_strength, right_strength)) return std::nullopt;
-  if (*right_flank - *left_flank >= 2.0) return 0.5 * (*left_flank + *right_flank);
+  const double strength = std::min(left_strength, right_strength) / 2;
+  if (*right_flank - *left_flank >= 2.0) return SubpixelCrossing{0.5 * (*left_flank + *right_flank), strength};
   // Too thin for two flanks: parabola through the extremum.
   if (extreme < 1 || extreme > profile.count - 2) return std::nullopt;
   const double a = profile.smoothed[static_cast<size_t>(extreme - 1)],
@@ -136,12 +138,12 @@ std::optional<double> refineProfile(const Profile& profile, int centre_index, Se
                c = profile.smoothed[static_cast<size_t>(extreme + 1)];
   const double denominator = a - 2 * b + c;
   const double offset = denominator == 0 ? 0.0 : std::clamp(0.5 * (a - c) / denominator, -0.5, 0.5);
-  return profile.start + extreme + offset;
+  return SubpixelCrossing{profile.start + extreme + offset, strength};
 }
 
 template <bool kAlongRow>
-std::optional<double> refine(const cv::Mat& grey, int fixed, double start, SeamProfile profile,
-                             const SubpixelOptions& options) {
+std::optional<SubpixelCrossing> refine(const cv::Mat& grey, int fixed, double start, SeamProfile profile,
+                                       const SubpixelOptions& options) {
   SP_CHECK(profile != SeamProfile::kAuto, "resolve the profile before refining");
   SP_CHECK(grey.channels() == 1 && (grey.depth() == CV_8U || grey.depth() == CV_32F),
            "grey must be 8U or 32F, 1 channel");
@@ -150,7 +152,7 @@ std::optional<double> refine(const cv::Mat& grey, int fixed, double start, SeamP
   Profile samples;
   if (!sampleProfile<kAlongRow>(grey, fixed, centre, options.half_window, samples)) return std::nullopt;
   auto position = refineProfile(samples, centre - samples.start, profile);
-  if (position && std::abs(*position - start) > options.half_window) return std::nullopt;
+  if (position && std::abs(position->position - start) > options.half_window) return std::nullopt;
   return position;
 }
 
@@ -170,14 +172,28 @@ const char* seamProfileName(SeamProfile profile) {
   return "?";
 }
 
+std::optional<SubpixelCrossing> measureAlongRow(const cv::Mat& grey, int v, double u0, SeamProfile profile,
+                                                const SubpixelOptions& options) {
+  return refine<true>(grey, v, u0, profile, options);
+}
+
+std::optional<SubpixelCrossing> measureAlongColumn(const cv::Mat& grey, int u, double v0, SeamProfile profile,
+                                                   const SubpixelOptions& options) {
+  return refine<false>(grey, u, v0, profile, options);
+}
+
 std::optional<double> refineAlongRow(const cv::Mat& grey, int v, double u0, SeamProfile profile,
                                      const SubpixelOptions& options) {
-  return refine<true>(grey, v, u0, profile, options);
+  const auto crossing = refine<true>(grey, v, u0, profile, options);
+  if (!crossing) return std::nullopt;
+  return crossing->position;
 }
 
 std::optional<double> refineAlongColumn(const cv::Mat& grey, int u, double v0, SeamProfile profile,
                                         const SubpixelOptions& options) {
-  return refine<false>(grey, u, v0, profile, options);
+  const auto crossing = refine<false>(grey, u, v0, profile, options);
+  if (!crossing) return std::nullopt;
+  return crossing->position;
 }
 
 SeamProfile classifySeamProfile(const cv::Mat& grey, const std::vector<cv::Point>& pixels,

@@ -207,6 +207,11 @@ TEST(Correspondence, StereoMeetsTargets) {
     expectTargets(runStereo(shape, SeamStyle::kDarkLine), "stereo line " + toString(shape));
   }
   expectTargets(runStereo(SeamShape::kPolyline, SeamStyle::kStepEdge), "stereo step polyline");
+  // The polyline's skeleton runs 5 px past one end into a darker patch of the texture (2 mm
+  // off before such weak samples were dropped); the line 12 deg from the scanlines is
+  // measured along the columns.
+  expectTargets(runStereo(SeamShape::kPolyline, SeamStyle::kDarkLine), "stereo line polyline");
+  expectTargets(runStereo(SeamShape::kStraight, SeamStyle::kDarkLine, 76.0), "stereo shallow line");
 }
 
 size_t directlyMeasured(const SeamCorrespondence& correspondence) {
@@ -280,10 +285,6 @@ TEST(Correspondence, PsvsTJunctionCoversBarAndStem) {
 // Cases that do not yet meet the targets (issue 3 stays open for them; the numbers are in
 // docs/performance.md). Run with --gtest_also_run_disabled_tests.
 TEST(Correspondence, DISABLED_StereoKnownGaps) {
-  expectTargets(runStereo(SeamShape::kPolyline, SeamStyle::kDarkLine), "stereo line polyline");
-  // The dark line 12 deg from the scanlines: 0.24 mm RMS, but the skeleton's tail at one end
-  // is off the line (max 1.7 mm).
-  expectTargets(runStereo(SeamShape::kStraight, SeamStyle::kDarkLine, 76.0), "stereo shallow line");
   for (SeamShape shape : {SeamShape::kStraight, SeamShape::kArc, SeamShape::kSquare}) {
     expectTargets(runStereo(shape, SeamStyle::kStepEdge), "stereo step " + toString(shape));
   }

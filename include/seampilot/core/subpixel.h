@@ -24,6 +24,13 @@ struct SubpixelOptions {
   int half_window = 6;  // px searched on either side of the starting position
 };
 
+// A feature found on a profile: where, and how strong. The strength is the smoothed
+// gradient's peak (grey levels per px): a step's at its edge, a line's at its weaker flank.
+struct SubpixelCrossing {
+  double position = 0;
+  double strength = 0;
+};
+
 // Position along row v (a column, in px) of the feature near u0, or empty when there is
 // none in the window (or the window leaves the image). `profile` must be resolved (not
 // Auto).
@@ -32,6 +39,11 @@ std::optional<double> refineAlongRow(const cv::Mat& grey, int v, double u0, Seam
 // The same along column u (returns a row).
 std::optional<double> refineAlongColumn(const cv::Mat& grey, int u, double v0, SeamProfile profile,
                                         const SubpixelOptions& options = {});
+// The same with the feature's strength.
+std::optional<SubpixelCrossing> measureAlongRow(const cv::Mat& grey, int v, double u0, SeamProfile profile,
+                                                const SubpixelOptions& options = {});
+std::optional<SubpixelCrossing> measureAlongColumn(const cv::Mat& grey, int u, double v0, SeamProfile profile,
+                                                   const SubpixelOptions& options = {});
 
 // The seam's profile type by majority over its pixels (rows through each pixel).
 SeamProfile classifySeamProfile(const cv::Mat& grey, const std::vector<cv::Point>& pixels,
