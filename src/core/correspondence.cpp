@@ -804,21 +804,156 @@ double crossContrast(const cv::Mat& grey, const cv::Point2d& position, const cv:
 // at its ends, spurs) do not. Nor does a dark line's skeleton where it runs past the line's
 // end into a darker patch of texture (a tail a fifth to a half as strong). Samples below
 // half the seam's median contrast, or of the other polarity, are off the seam.
-void markOffSeamSamples(std::vector<std::vector<ReferenceSample>>& samples) {
+struct SeamContrast {
+  double polarity = 1.0;  // the sign of the median contrast
+  double strength = 0.0;  // the median of polarity * contrast
+  bool onSeam(double contrast) const { return !std::isfinite(contrast) || polarity * contrast >= 0.5 * strength; }
+};
+
+std::optional<SeamContrast> markOffSeamSamples(std::vector<std::vector<ReferenceSample>>& samples) {
   std::vector<double> contrasts;
   for (const auto& polyline : samples)
     for (const auto& sample : polyline)
       if (std::isfinite(sample.contrast)) contrasts.push_back(sample.contrast);
-  if (contrasts.size() < 8) return;
+  if (contrasts.size() < 8) return std::nullopt;
+  SeamContrast seam;
   auto middle = contrasts.begin() + static_cast<long>(contrasts.size() / 2);
   std::nth_element(contrasts.begin(), middle, contrasts.end());
-  const double polarity = *middle >= 0 ? 1.0 : -1.0;
-  for (double& c : contrasts) c *= polarity;
+  seam.polarity = *middle >= 0 ? 1.0 : -1.0;
+  for (double& c : contrasts) c *= seam.polarity;
   std::nth_element(contrasts.begin(), middle, contrasts.end());
-  const double strength = *middle;
+  seam.strength = *middle;
   for (auto& polyline : samples)
     for (auto& sample : polyline)
-      if (std::isfinite(sample.contrast) && polarity * sample.contrast < 0.5 * strength) sample.on_seam = false;
+      if (!seam.onSeam(sample.contrast)) sample.on_seam = false;
+  return seam;
+}
+
+// At a seam's free end an edge detector often leaves the seam onto the texture (Canny
+// joins a texture edge where a corner is broken or near the plate's outline), and there the
+// step's contrast fades before the edge ends: 40-80 % of the seam's median where the stereo
+// step square's loop is broken at a corner, against 80-120 % along it. From each end pixel
+// with a single neighbour in the seam, samples are off the seam up to the first one at
+// kEndShare of the median, when there is one within kMaxEndTrim samples.
+void trimWeakEnds(const std::vector<OrderedPolyline>& ordered, const RowColumns& seam_rows,
+                  std::vector<std::vector<ReferenceSample>>& samples, const SeamContrast& seam) {
+  constexpr double kEndShare = 0.8;
+  constexpr size_t kMaxEndTrim = 15;
+  auto neighbours = [&](cv::Point p) {
+    int count = 0;
+    for (int dy = -1; dy <= 1; ++dy) {
+      const auto row = seam_rows.row(p.y + dy);
+      for (int dx = -1; dx <= 1; ++dx) {
+        if ((dx != 0 || dy != 0) && std::binary_search(row.begin(), row.end(), p.x + dx)) ++count;
+      }
+    }
+    return count;
+  };
+  auto strong = [&](const ReferenceSample& sample) {
+    return sample.on_seam && std::isfinite(sample.contrast) &&
+           seam.polarity * sample.contrast >= kEndShare * seam.strength;
+  };
+  for (size_t k = 0; k < ordered.size(); ++k) {
+    const auto& pixels = ordered[k].pixels;
+    auto& polyline = samples[k];
+    const size_t n = polyline.size();
+    if (ordered[k].closed || n < 2 * kMaxEndTrim) continue;
+    for (bool from_front : {true, false}) {
+      if (neighbours(from_front ? pixels.front() : pixels.back()) != 1) continue;
+      auto at = [&](size_t step) -> ReferenceSample& { return polyline[from_front ? step : n - 1 - step]; };
+      size_t first_strong = 0;
+      while (first_strong < kMaxEndTrim && !strong(at(first_strong))) ++first_strong;
+      if (first_strong == kMaxEndTrim) continue;
+      for (size_t step = 0; step < first_strong; ++step) at(step).on_seam = false;
+    }
+  }
+}
+
+// Where the plate's texture out-gradients a step seam for a row or two, the strongest
+// gradient near the edge pixel is the texture's, 2-4 px beside the seam (stereo step
+// square: two such pairs of rows, 1.1-1.4 mm off). Where the seam is smooth on both sides
+// (its neighbours' columns fit a parabola in the row within kMaxSideRmsPx), a sample more
+// than kMaxJumpPx from that parabola is measured again close to it; without a feature of
+// the seam's polarity and contrast there it is off the seam.
+void remeasureLateralJumps(const cv::Mat& grey, const std::vector<OrderedPolyline>& ordered,
+                           std::vector<std::vector<ReferenceSample>>& samples, const SeamContrast& seam,
+                           SeamProfile profile) {
+  constexpr long kHalfSpan = 6;  // neighbours on each side along the seam
+  constexpr double kMaxSideRmsPx = 0.5, kMaxJumpPx = 1.5, kMaxRemeasureShiftPx = 1.0;
+  const SubpixelOptions narrow{2};
+  for (size_t k = 0; k < ordered.size(); ++k) {
+    auto& polyline = samples[k];
+    const long n = static_cast<long>(polyline.size());
+    auto usable = [](const ReferenceSample& sample) { return sample.steep && sample.refined && sample.on_seam; };
+    std::vector<std::optional<double>> predicted(static_cast<size_t>(n));
+    for (long i = 0; i < n; ++i) {
+      const ReferenceSample& sample = polyline[static_cast<size_t>(i)];
+      if (!usable(sample)) continue;
+      std::vector<cv::Point2d> rows;  // (row - sample's row, column)
+      int before = 0, after = 0;
+      for (long j = i - kHalfSpan; j <= i + kHalfSpan; ++j) {
+        long index = j;
+        if (ordered[k].closed) index = ((j % n) + n) % n;
+        if (j == i || index < 0 || index >= n) continue;
+        const ReferenceSample& neighbour = polyline[static_cast<size_t>(index)];
+        // Two pixels of one row refine to one crossing: the sample's own row is not a neighbour.
+        if (!usable(neighbour) || neighbour.position.y == sample.position.y) continue;
+        rows.emplace_back(neighbour.position.y - sample.position.y, neighbour.position.x);
+        (j < i ? before : after) += 1;
+      }
+      if (std::min(before, after) < 3) continue;
+      // Least squares, then once more without the neighbours more than 1 px off.
+      std::vector<unsigned char> inlier(rows.size(), 1);
+      Eigen::Vector3d coefficients = Eigen::Vector3d::Zero();
+      double rms = 0;
+      bool fitted = false;
+      for (int round = 0; round < 2; ++round) {
+        Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+        Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+        size_t used = 0;
+        for (size_t q = 0; q < rows.size(); ++q) {
+          if (!inlier[q]) continue;
+          const Eigen::Vector3d basis(1.0, rows[q].x, rows[q].x * rows[q].x);
+          normal += basis * basis.transpose();
+          rhs += basis * rows[q].y;
+          ++used;
+        }
+        if (used < 5) break;
+        const Eigen::LDLT<Eigen::Matrix3d> solver(normal);
+        if (solver.info() != Eigen::Success) break;
+        coefficients = solver.solve(rhs);
+        double sum = 0;
+        for (size_t q = 0; q < rows.size(); ++q) {
+          const double residual =
+              rows[q].y - (coefficients[0] + rows[q].x * (coefficients[1] + rows[q].x * coefficients[2]));
+          if (inlier[q]) sum += residual * residual;
+          if (round == 0) inlier[q] = std::abs(residual) <= 1.0 ? 1 : 0;
+        }
+        rms = std::sqrt(sum / static_cast<double>(used - 3));
+        fitted = std::isfinite(coefficients[0]);
+      }
+      if (fitted && rms <= kMaxSideRmsPx && std::abs(sample.position.x - coefficients[0]) > kMaxJumpPx) {
+        predicted[static_cast<size_t>(i)] = coefficients[0];
+      }
+    }
+    // Measured again after every prediction is made, so one correction does not feed another.
+    for (long i = 0; i < n; ++i) {
+      if (!predicted[static_cast<size_t>(i)]) continue;
+      ReferenceSample& sample = polyline[static_cast<size_t>(i)];
+      const double expected = *predicted[static_cast<size_t>(i)];
+      const auto again =
+          measureAlongRow(grey, static_cast<int>(detail::roundToLong(sample.position.y)), expected, profile, narrow);
+      const cv::Point2d moved(again ? again->position : expected, sample.position.y);
+      const double contrast = crossContrast(grey, moved, sample.normal, profile);
+      if (again && std::abs(again->position - expected) <= kMaxRemeasureShiftPx && seam.onSeam(contrast) &&
+          std::isfinite(contrast)) {
+        sample.position = moved;
+        sample.contrast = contrast;
+      } else {
+        sample.on_seam = false;
+      }
+    }
+  }
 }
 
 }  // namespace
@@ -1075,7 +1210,11 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
                             : line_strength;
     }
   }
-  markOffSeamSamples(reference);
+  const auto seam_contrast = markOffSeamSamples(reference);
+  if (seam_contrast && profile == SeamProfile::kStep) {
+    remeasureLateralJumps(images.reference_grey, ordered, reference, *seam_contrast, profile);
+    trimWeakEnds(ordered, seam_rows, reference, *seam_contrast);
+  }
   // Where the seam runs near the scanlines its match is the row error over the slope: the
   // reference rows are smoothed by the same local curve the other view's copy is fitted with.
   {

@@ -178,15 +178,27 @@ std::vector<test::ErrorStats> runStereo(SeamShape shape, SeamStyle style, std::o
   return errors;
 }
 
-// Issue 3's accuracy targets: 3D RMS <= 0.3 mm and max <= 1 mm over every output point.
-void expectTargets(const std::vector<test::ErrorStats>& errors, const std::string& label) {
+// Issue 3's accuracy targets: 3D RMS <= 0.3 mm and max <= 1 mm over every output point...
+void expectAccuracy(const std::vector<test::ErrorStats>& errors, const std::string& label) {
   ASSERT_FALSE(errors.empty()) << label;
   for (const auto& e : errors) {
-    std::printf("%s: %zu points, rms %.3f mm, max %.3f mm\n", label.c_str(), e.count, e.rms, e.max);
+    std::printf("%s: %zu points, rms %.3f mm, max %.3f mm, covers %.1f %%\n", label.c_str(), e.count, e.rms, e.max,
+                100 * e.coverage);
     EXPECT_GT(e.count, 30u) << label;
     EXPECT_LE(e.rms, 0.3) << label;
     EXPECT_LE(e.max, 1.0) << label;
   }
+}
+
+// ...with the seam covered end to end: 95 % of the true seam has an output point within
+// 1 mm (an open step seam's ends are on the plate's outline, erased 3 px around).
+void expectCovered(const std::vector<test::ErrorStats>& errors, const std::string& label) {
+  for (const auto& e : errors) EXPECT_GE(e.coverage, 0.95) << label;
+}
+
+void expectTargets(const std::vector<test::ErrorStats>& errors, const std::string& label) {
+  expectAccuracy(errors, label);
+  expectCovered(errors, label);
 }
 
 std::vector<test::ErrorStats> errorsOf(const std::vector<Measured>& results) {
@@ -197,16 +209,29 @@ std::vector<test::ErrorStats> errorsOf(const std::vector<Measured>& results) {
 
 TEST(Correspondence, PsvsMeetsTargets) {
   expectTargets(errorsOf(runPsvs({SeamShape::kPolyline, SeamStyle::kDarkLine}, false)), "psvs line polyline");
-  expectTargets(errorsOf(runPsvs({SeamShape::kPolyline, SeamStyle::kStepEdge}, false)), "psvs step polyline");
   expectTargets(errorsOf(runPsvs({SeamShape::kArc, SeamStyle::kDarkLine}, false)), "psvs line arc");
-  expectTargets(errorsOf(runPsvs({SeamShape::kArc, SeamStyle::kStepEdge}, false)), "psvs step arc");
+  // A row or two where the texture out-gradients the step are measured again next to the
+  // seam (1.183 mm max before).
+  expectTargets(errorsOf(runPsvs({SeamShape::kSquare, SeamStyle::kStepEdge}, false)), "psvs step square");
+}
+
+// Open step seams: the points are within the accuracy targets, but the clicked Canny
+// component covers only 45-75 % of the seam (the coverage is in the known gaps below).
+TEST(Correspondence, OpenStepSeamsMeetTheAccuracyTargets) {
+  expectAccuracy(errorsOf(runPsvs({SeamShape::kPolyline, SeamStyle::kStepEdge}, false)), "psvs step polyline");
+  expectAccuracy(errorsOf(runPsvs({SeamShape::kArc, SeamStyle::kStepEdge}, false)), "psvs step arc");
+  // A 2 px sideways jump over two rows is measured again on the seam (1.048 mm max before).
+  expectAccuracy(errorsOf(runPsvs({SeamShape::kStraight, SeamStyle::kStepEdge}, false)), "psvs step straight");
+  expectAccuracy(runStereo(SeamShape::kPolyline, SeamStyle::kStepEdge), "stereo step polyline");
 }
 
 TEST(Correspondence, StereoMeetsTargets) {
   for (SeamShape shape : {SeamShape::kStraight, SeamShape::kArc, SeamShape::kSquare}) {
     expectTargets(runStereo(shape, SeamStyle::kDarkLine), "stereo line " + toString(shape));
   }
-  expectTargets(runStereo(SeamShape::kPolyline, SeamStyle::kStepEdge), "stereo step polyline");
+  // The loop is broken at one corner, where Canny runs on onto the texture: its weak end
+  // samples are dropped (1.803 mm max before).
+  expectTargets(runStereo(SeamShape::kSquare, SeamStyle::kStepEdge), "stereo step square");
   // The polyline's skeleton runs 5 px past one end into a darker patch of the texture (2 mm
   // off before such weak samples were dropped); the line 12 deg from the scanlines is
   // measured along the columns.
@@ -285,7 +310,7 @@ TEST(Correspondence, PsvsTJunctionCoversBarAndStem) {
 // Cases that do not yet meet the targets (issue 3 stays open for them; the numbers are in
 // docs/performance.md). Run with --gtest_also_run_disabled_tests.
 TEST(Correspondence, DISABLED_StereoKnownGaps) {
-  for (SeamShape shape : {SeamShape::kStraight, SeamShape::kArc, SeamShape::kSquare}) {
+  for (SeamShape shape : {SeamShape::kStraight, SeamShape::kArc, SeamShape::kPolyline}) {
     expectTargets(runStereo(shape, SeamStyle::kStepEdge), "stereo step " + toString(shape));
   }
 }
@@ -293,7 +318,7 @@ TEST(Correspondence, DISABLED_StereoKnownGaps) {
 TEST(Correspondence, DISABLED_PsvsKnownGaps) {
   expectTargets(errorsOf(runPsvs({SeamShape::kSquare, SeamStyle::kDarkLine}, false)), "psvs line square");
   expectTargets(errorsOf(runPsvs({SeamShape::kTJunction, SeamStyle::kDarkLine}, false)), "psvs line tjunction");
-  for (SeamShape shape : {SeamShape::kStraight, SeamShape::kSquare}) {
+  for (SeamShape shape : {SeamShape::kStraight, SeamShape::kPolyline, SeamShape::kArc}) {
     expectTargets(errorsOf(runPsvs({shape, SeamStyle::kStepEdge}, false)), "psvs step " + toString(shape));
   }
 }

@@ -101,6 +101,7 @@ ErrorStats errorAgainst(const std::vector<Eigen::Vector3d>& points, const SeamGr
   }
   stats.count = points.size();
   stats.rms = points.empty() ? 0 : std::sqrt(sum / static_cast<double>(points.size()));
+  stats.coverage = coverageOf(truth, points);
   return stats;
 }
 
@@ -115,6 +116,12 @@ ErrorStats errorAgainst(const std::vector<Eigen::Vector3d>& points, const std::v
   }
   stats.count = points.size();
   stats.rms = points.empty() ? 0 : std::sqrt(sum / static_cast<double>(points.size()));
+  size_t samples = 0;
+  for (const auto& seam : seams) {
+    stats.coverage += coverageOf(seam, points) * static_cast<double>(seam.points.size());
+    samples += seam.points.size();
+  }
+  if (samples > 0) stats.coverage /= static_cast<double>(samples);
   return stats;
 }
 

@@ -33,6 +33,7 @@ struct ErrorStats {
   double rms = 0;
   double max = 0;
   size_t count = 0;
+  double coverage = 0;  // coverageOf the seam (of all the seams together)
 };
 ErrorStats errorAgainst(const std::vector<Eigen::Vector3d>& points, const SeamGroundTruth& truth);
 // Distance to the nearest of several seams: the truth of a junction, whose branches are
