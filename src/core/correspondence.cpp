@@ -162,6 +162,7 @@ namespace {
 // A crossing belongs to the candidate's copy when its offset is within this of the offset
 // propagated to it.
 constexpr double kMaxCrossingInconsistencyPx = 4.0;
+constexpr double kMaxStepShiftPx = 1.5;  // a step's row crossing from its edge pixel, across the seam
 
 // Sorted columns per row, all rows in one array (rows by their start offsets).
 struct RowColumns {
@@ -1599,6 +1600,16 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         if (!measured_here) {  // a shallow measurement the fit did not use
           point.interpolated = true;
           point.measured_offset = std::numeric_limits<double>::quiet_NaN();
+        }
+        // Canny puts a step's pixel within about a pixel of its gradient peak. An unmatched
+        // sample whose row crossing lies farther than that across the seam found another
+        // feature in the wide window (the plate's outline 5 px along the row of a step 30
+        // deg from it; 1.6 mm off): no match confirms it, so it is placed on its pixel.
+        if (!measured[i] && profile == SeamProfile::kStep && reference[k][i].refined) {
+          const cv::Point pixel = polyline.pixels[i];
+          if (std::abs((point.reference.x - pixel.x) * reference[k][i].normal.x) > kMaxStepShiftPx) {
+            point.reference = cv::Point2d(pixel);
+          }
         }
         point.offset = fit.offset;
         point.sigma_offset_px = std::max(fit.sigma, 0.01);

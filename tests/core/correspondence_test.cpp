@@ -216,13 +216,16 @@ TEST(Correspondence, PsvsMeetsTargets) {
 }
 
 // Open step seams: the points are within the accuracy targets, but the clicked Canny
-// component covers only 45-75 % of the seam (the coverage is in the known gaps below).
+// component covers only 45-92 % of the seam (the coverage is in the known gaps below).
 TEST(Correspondence, OpenStepSeamsMeetTheAccuracyTargets) {
   expectAccuracy(errorsOf(runPsvs({SeamShape::kPolyline, SeamStyle::kStepEdge}, false)), "psvs step polyline");
   expectAccuracy(errorsOf(runPsvs({SeamShape::kArc, SeamStyle::kStepEdge}, false)), "psvs step arc");
   // A 2 px sideways jump over two rows is measured again on the seam (1.048 mm max before).
   expectAccuracy(errorsOf(runPsvs({SeamShape::kStraight, SeamStyle::kStepEdge}, false)), "psvs step straight");
   expectAccuracy(runStereo(SeamShape::kPolyline, SeamStyle::kStepEdge), "stereo step polyline");
+  // An unmatched sample's row crossing 5 px along the row, on the plate's outline, is put
+  // back on its pixel (1.620 mm max before).
+  expectAccuracy(runStereo(SeamShape::kArc, SeamStyle::kStepEdge), "stereo step arc");
 }
 
 TEST(Correspondence, StereoMeetsTargets) {
