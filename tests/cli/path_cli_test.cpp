@@ -167,8 +167,10 @@ TEST_F(PathCli, PsvsPathInOrderEquallySpacedEndToEnd) {
   }
   // What holds today for the straight seam and the zig-zag; the full targets for every seam
   // (order, equal spacing within 10 %, 0.3 mm RMS, 1 mm max) are in
-  // DISABLED_PsvsPathMeetsTargetsOnAllSeams (issue 3 open: the arc goes back and forth near
-  // its ends and the straight seam is at 0.38 mm RMS on this sample).
+  // DISABLED_PsvsPathMeetsTargetsOnAllSeams (issue 3 open: on rows 296-299 of the arc's left
+  // copy the reference crossing bulges 1-1.5 px off the line and the path goes back there,
+  // 2.35 mm off; the straight seam is at 0.38 mm RMS on this sample; the zig-zag's spacing
+  // is 22 % off at a corner).
   EXPECT_TRUE(checks[0].ordered);
   EXPECT_TRUE(checks[1].ordered);
   EXPECT_LE(checks[0].worst_spacing_error, 0.1);
