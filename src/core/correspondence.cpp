@@ -872,15 +872,22 @@ void trimWeakEnds(const std::vector<OrderedPolyline>& ordered, const RowColumns&
 
 // Where the plate's texture out-gradients a step seam for a row or two, the strongest
 // gradient near the edge pixel is the texture's, 2-4 px beside the seam (stereo step
-// square: two such pairs of rows, 1.1-1.4 mm off). Where the seam is smooth on both sides
-// (its neighbours' columns fit a parabola in the row within kMaxSideRmsPx), a sample more
-// than kMaxJumpPx from that parabola is measured again close to it; without a feature of
-// the seam's polarity and contrast there it is off the seam.
+// square: two such pairs of rows, 1.1-1.4 mm off); a dark patch of texture touching a dark
+// line bulges its crossings 1-1.5 px sideways over 3-4 rows (the weld scene's arc, 2.35 mm
+// off through the CLI). Where the seam is smooth on both sides (its neighbours' columns fit
+// a parabola in the row within kMaxSideRmsPx, after two rounds of rejecting those more than
+// 1 px off), a sample more than kMaxJumpPx from the parabola is suspect. A step is measured
+// again close to the parabola and is off the seam without a feature of its polarity and
+// contrast there. A line's crossing is the midpoint of its flanks wherever the search
+// starts, so it is not measured again: it keeps its position but is not matched (the
+// neighbours' fit gives its offset); it is not dropped, because near a polyline's corner a
+// line sample can be right and still off the parabola.
 void remeasureLateralJumps(const cv::Mat& grey, const std::vector<OrderedPolyline>& ordered,
                            std::vector<std::vector<ReferenceSample>>& samples, const SeamContrast& seam,
                            SeamProfile profile) {
-  constexpr long kHalfSpan = 6;  // neighbours on each side along the seam
-  constexpr double kMaxSideRmsPx = 0.5, kMaxJumpPx = 1.5, kMaxRemeasureShiftPx = 1.0;
+  constexpr long kHalfSpan = 10;  // neighbours on each side along the seam
+  constexpr int kRounds = 3;      // fits: the last without the neighbours the earlier ones rejected
+  constexpr double kMaxSideRmsPx = 0.5, kMaxJumpPx = 1.0, kMaxRemeasureShiftPx = 1.0;
   const SubpixelOptions narrow{2};
   for (size_t k = 0; k < ordered.size(); ++k) {
     auto& polyline = samples[k];
@@ -908,7 +915,7 @@ void remeasureLateralJumps(const cv::Mat& grey, const std::vector<OrderedPolylin
       Eigen::Vector3d coefficients = Eigen::Vector3d::Zero();
       double rms = 0;
       bool fitted = false;
-      for (int round = 0; round < 2; ++round) {
+      for (int round = 0; round < kRounds; ++round) {
         Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
         Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
         size_t used = 0;
@@ -928,7 +935,7 @@ void remeasureLateralJumps(const cv::Mat& grey, const std::vector<OrderedPolylin
           const double residual =
               rows[q].y - (coefficients[0] + rows[q].x * (coefficients[1] + rows[q].x * coefficients[2]));
           if (inlier[q]) sum += residual * residual;
-          if (round == 0) inlier[q] = std::abs(residual) <= 1.0 ? 1 : 0;
+          if (round + 1 < kRounds) inlier[q] = std::abs(residual) <= 1.0 ? 1 : 0;
         }
         rms = std::sqrt(sum / static_cast<double>(used - 3));
         fitted = std::isfinite(coefficients[0]);
@@ -941,6 +948,10 @@ void remeasureLateralJumps(const cv::Mat& grey, const std::vector<OrderedPolylin
     for (long i = 0; i < n; ++i) {
       if (!predicted[static_cast<size_t>(i)]) continue;
       ReferenceSample& sample = polyline[static_cast<size_t>(i)];
+      if (profile != SeamProfile::kStep) {
+        sample.refined = false;  // kept where it is, not matched
+        continue;
+      }
       const double expected = *predicted[static_cast<size_t>(i)];
       const auto again =
           measureAlongRow(grey, static_cast<int>(detail::roundToLong(sample.position.y)), expected, profile, narrow);
@@ -1212,10 +1223,8 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     }
   }
   const auto seam_contrast = markOffSeamSamples(reference);
-  if (seam_contrast && profile == SeamProfile::kStep) {
-    remeasureLateralJumps(images.reference_grey, ordered, reference, *seam_contrast, profile);
-    trimWeakEnds(ordered, seam_rows, reference, *seam_contrast);
-  }
+  if (seam_contrast) remeasureLateralJumps(images.reference_grey, ordered, reference, *seam_contrast, profile);
+  if (seam_contrast && profile == SeamProfile::kStep) trimWeakEnds(ordered, seam_rows, reference, *seam_contrast);
   // Where the seam runs near the scanlines its match is the row error over the slope: the
   // reference rows are smoothed by the same local curve the other view's copy is fitted with.
   {

@@ -165,18 +165,22 @@ TEST_F(PathCli, PsvsPathInOrderEquallySpacedEndToEnd) {
     EXPECT_LE(c.uncovered_start_mm, 2.0) << "seam " << s + 1;
     EXPECT_LE(c.uncovered_end_mm, 2.0) << "seam " << s + 1;
   }
-  // What holds today for the straight seam and the zig-zag; the full targets for every seam
-  // (order, equal spacing within 10 %, 0.3 mm RMS, 1 mm max) are in
-  // DISABLED_PsvsPathMeetsTargetsOnAllSeams (issue 3 open: on rows 296-299 of the arc's left
-  // copy the reference crossing bulges 1-1.5 px off the line and the path goes back there,
-  // 2.35 mm off; the straight seam is at 0.38 mm RMS on this sample; the zig-zag's spacing
-  // is 22 % off at a corner).
+  // What holds today; the full targets for every seam (order, equal spacing within 10 %,
+  // 0.3 mm RMS, 1 mm max) are in DISABLED_PsvsPathMeetsTargetsOnAllSeams (issue 3 open: the
+  // straight seam is at 0.38 mm RMS on this sample; the zig-zag's spacing is 22 % off at a
+  // corner). The arc meets them since its reference crossings that bulge 1-1.5 px off the
+  // line over rows 296-299 (a dark patch of texture touching it) are no longer matched:
+  // 0.438 / 2.348 mm and out of order before.
   EXPECT_TRUE(checks[0].ordered);
   EXPECT_TRUE(checks[1].ordered);
   EXPECT_LE(checks[0].worst_spacing_error, 0.1);
   EXPECT_LE(checks[0].max, 1.0);
   EXPECT_LE(checks[1].rms, 0.3);
   EXPECT_LE(checks[1].max, 1.0);
+  EXPECT_TRUE(checks[2].ordered);
+  EXPECT_LE(checks[2].worst_spacing_error, 0.1);
+  EXPECT_LE(checks[2].rms, 0.3);
+  EXPECT_LE(checks[2].max, 1.0);
 }
 
 TEST_F(PathCli, DISABLED_PsvsPathMeetsTargetsOnAllSeams) {
