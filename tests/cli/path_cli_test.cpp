@@ -168,9 +168,10 @@ TEST_F(PathCli, PsvsPathInOrderEquallySpacedEndToEnd) {
   // What holds today; the full targets for every seam (order, equal spacing within 10 %,
   // 0.3 mm RMS, 1 mm max) are in DISABLED_PsvsPathMeetsTargetsOnAllSeams (issue 3 open: the
   // straight seam is at 0.38 mm RMS on this sample; the zig-zag's spacing is 22 % off where
-  // one sample of row 297 sits 1.1 px beside the line, unmatched, and lengthens the 3D arc). The arc meets them since its reference crossings that bulge 1-1.5 px off the
-  // line over rows 296-299 (a dark patch of texture touching it) are no longer matched:
-  // 0.438 / 2.348 mm and out of order before.
+  // one sample of row 297 sits 1.1 px beside the line, unmatched, and lengthens the 3D
+  // arc). The arc meets them since its reference crossings that bulge 1-1.5 px off the line
+  // over rows 296-299 (a dark patch of texture touching it) are no longer matched: 0.438 /
+  // 2.348 mm and out of order before.
   EXPECT_TRUE(checks[0].ordered);
   EXPECT_TRUE(checks[1].ordered);
   EXPECT_LE(checks[0].worst_spacing_error, 0.1);
