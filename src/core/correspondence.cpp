@@ -674,11 +674,10 @@ double bilinear(const cv::Mat& grey, double x, double y) {
          fy * ((1 - fx) * at(y0 + 1, x0) + fx * at(y0 + 1, x0 + 1));
 }
 
-// A seam running near the scanlines, as its rows over the columns near `centre`:
-// v(x) = a + b t + c t^2 with t = x - centre (least squares, one round of outlier rejection).
-struct RowCurve {
-  double centre = 0, a = 0, b = 0, c = 0, rms = 0;
-  double min_x = 0, max_x = 0;  // the columns it was fitted on
+// y = a + b t + c t^2 with t = x - centre.
+struct Quadratic {
+  double centre = 0, a = 0, b = 0, c = 0;
+  double rms = 0;  // of the points it was fitted on, three degrees of freedom taken
   double at(double x) const {
     const double t = x - centre;
     return a + t * (b + t * c);
@@ -686,39 +685,60 @@ struct RowCurve {
   double slope(double x) const { return b + 2 * c * (x - centre); }
 };
 
+// Least squares over the points flagged inlier; empty with fewer than `min_used` of them
+// (at least 4) or a singular system.
+std::optional<Quadratic> fitQuadratic(const std::vector<cv::Point2d>& points, const std::vector<unsigned char>& inlier,
+                                      double centre, size_t min_used) {
+  Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+  size_t used = 0;
+  for (size_t k = 0; k < points.size(); ++k) {
+    if (!inlier[k]) continue;
+    const double t = points[k].x - centre;
+    const Eigen::Vector3d row(1.0, t, t * t);
+    normal += row * row.transpose();
+    rhs += row * points[k].y;
+    ++used;
+  }
+  if (used < std::max<size_t>(min_used, 4)) return std::nullopt;
+  const Eigen::LDLT<Eigen::Matrix3d> solver(normal);
+  if (solver.info() != Eigen::Success) return std::nullopt;
+  const Eigen::Vector3d coefficients = solver.solve(rhs);
+  Quadratic fit;
+  fit.centre = centre;
+  fit.a = coefficients[0];
+  fit.b = coefficients[1];
+  fit.c = coefficients[2];
+  double sum = 0;
+  for (size_t k = 0; k < points.size(); ++k) {
+    const double residual = points[k].y - fit.at(points[k].x);
+    if (inlier[k]) sum += residual * residual;
+  }
+  fit.rms = std::sqrt(sum / static_cast<double>(used - 3));
+  return fit;
+}
+
+// A seam running near the scanlines, as its rows over the columns near `centre`:
+// v(x) = a + b t + c t^2 with t = x - centre (least squares, one round of outlier rejection).
+struct RowCurve : Quadratic {
+  double min_x = 0, max_x = 0;  // the columns it was fitted on
+};
+
 std::optional<RowCurve> fitRowCurve(const std::vector<cv::Point2d>& points, double centre, size_t min_points) {
   constexpr double kMaxRmsPx = 0.3;
   std::vector<unsigned char> inlier(points.size(), 1);
   RowCurve curve;
-  curve.centre = centre;
   for (int round = 0; round < 2; ++round) {
-    Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
-    size_t used = 0;
+    const auto fit = fitQuadratic(points, inlier, centre, min_points);
+    if (!fit) return std::nullopt;
+    static_cast<Quadratic&>(curve) = *fit;
     curve.min_x = std::numeric_limits<double>::infinity();
     curve.max_x = -curve.min_x;
     for (size_t k = 0; k < points.size(); ++k) {
       if (!inlier[k]) continue;
-      const double t = points[k].x - centre;
-      const Eigen::Vector3d row(1.0, t, t * t);
-      normal += row * row.transpose();
-      rhs += row * points[k].y;
       curve.min_x = std::min(curve.min_x, points[k].x);
       curve.max_x = std::max(curve.max_x, points[k].x);
-      ++used;
     }
-    if (used < std::max<size_t>(min_points, 4)) return std::nullopt;
-    const Eigen::LDLT<Eigen::Matrix3d> solver(normal);
-    if (solver.info() != Eigen::Success) return std::nullopt;
-    const Eigen::Vector3d coefficients = solver.solve(rhs);
-    curve.a = coefficients[0];
-    curve.b = coefficients[1];
-    curve.c = coefficients[2];
-    double sum = 0;
-    for (size_t k = 0; k < points.size(); ++k) {
-      if (inlier[k]) sum += std::pow(points[k].y - curve.at(points[k].x), 2);
-    }
-    curve.rms = std::sqrt(sum / static_cast<double>(used - 3));  // used >= 4
     bool changed = false;
     const double limit = std::max(3.0 * curve.rms, 0.15);
     for (size_t k = 0; k < points.size(); ++k) {
@@ -894,10 +914,12 @@ void remeasureLateralJumps(const cv::Mat& grey, const std::vector<OrderedPolylin
     const long n = static_cast<long>(polyline.size());
     auto usable = [](const ReferenceSample& sample) { return sample.steep && sample.refined && sample.on_seam; };
     std::vector<std::optional<double>> predicted(static_cast<size_t>(n));
+    std::vector<cv::Point2d> rows;  // (row - sample's row, column), reused sample to sample
+    std::vector<unsigned char> inlier;
     for (long i = 0; i < n; ++i) {
       const ReferenceSample& sample = polyline[static_cast<size_t>(i)];
       if (!usable(sample)) continue;
-      std::vector<cv::Point2d> rows;  // (row - sample's row, column)
+      rows.clear();
       int before = 0, after = 0;
       for (long j = i - kHalfSpan; j <= i + kHalfSpan; ++j) {
         long index = j;
@@ -910,38 +932,25 @@ void remeasureLateralJumps(const cv::Mat& grey, const std::vector<OrderedPolylin
         (j < i ? before : after) += 1;
       }
       if (std::min(before, after) < 3) continue;
-      // Least squares, then once more without the neighbours more than 1 px off.
-      std::vector<unsigned char> inlier(rows.size(), 1);
-      Eigen::Vector3d coefficients = Eigen::Vector3d::Zero();
-      double rms = 0;
-      bool fitted = false;
+      // Least squares, then again without the neighbours more than 1 px off, until they
+      // settle (a fit on the same neighbours is the same fit).
+      inlier.assign(rows.size(), 1);
+      std::optional<Quadratic> fit;
       for (int round = 0; round < kRounds; ++round) {
-        Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
-        Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
-        size_t used = 0;
-        for (size_t q = 0; q < rows.size(); ++q) {
-          if (!inlier[q]) continue;
-          const Eigen::Vector3d basis(1.0, rows[q].x, rows[q].x * rows[q].x);
-          normal += basis * basis.transpose();
-          rhs += basis * rows[q].y;
-          ++used;
+        auto next = fitQuadratic(rows, inlier, 0.0, 5);
+        if (!next) break;
+        fit = next;
+        bool changed = false;
+        for (size_t q = 0; round + 1 < kRounds && q < rows.size(); ++q) {
+          const unsigned char keep = std::abs(rows[q].y - fit->at(rows[q].x)) <= 1.0 ? 1 : 0;
+          changed = changed || keep != inlier[q];
+          inlier[q] = keep;
         }
-        if (used < 5) break;
-        const Eigen::LDLT<Eigen::Matrix3d> solver(normal);
-        if (solver.info() != Eigen::Success) break;
-        coefficients = solver.solve(rhs);
-        double sum = 0;
-        for (size_t q = 0; q < rows.size(); ++q) {
-          const double residual =
-              rows[q].y - (coefficients[0] + rows[q].x * (coefficients[1] + rows[q].x * coefficients[2]));
-          if (inlier[q]) sum += residual * residual;
-          if (round + 1 < kRounds) inlier[q] = std::abs(residual) <= 1.0 ? 1 : 0;
-        }
-        rms = std::sqrt(sum / static_cast<double>(used - 3));
-        fitted = std::isfinite(coefficients[0]);
+        if (!changed) break;
       }
-      if (fitted && rms <= kMaxSideRmsPx && std::abs(sample.position.x - coefficients[0]) > kMaxJumpPx) {
-        predicted[static_cast<size_t>(i)] = coefficients[0];
+      if (fit && std::isfinite(fit->a) && fit->rms <= kMaxSideRmsPx &&
+          std::abs(sample.position.x - fit->a) > kMaxJumpPx) {
+        predicted[static_cast<size_t>(i)] = fit->a;
       }
     }
     // Measured again after every prediction is made, so one correction does not feed another.
