@@ -175,6 +175,15 @@ void BM_DenseSgbmBaseline512(benchmark::State& state) {
 }
 BENCHMARK(BM_DenseSgbmBaseline512)->Unit(benchmark::kMillisecond);
 
+// The synthesizer's weld scene as a 512x512 PSVS complex image at its default quality (S = 5,
+// edge refinement k = 4): what every synthesized accuracy test pays per scene.
+void BM_RenderPsvsComplexWeld512(benchmark::State& state) {
+  const Scene scene = makePresetScene(SceneParameters{});
+  const PsvsParameters psvs = makeSyntheticPsvs();
+  for (auto _ : state) benchmark::DoNotOptimize(renderPsvsComplex(scene, psvs, RenderOptions{}));
+}
+BENCHMARK(BM_RenderPsvsComplexWeld512)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 }  // namespace
 }  // namespace seampilot
 
