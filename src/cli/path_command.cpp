@@ -21,6 +21,7 @@ struct PathArguments {
   std::string rig, complex, left, right, pipeline, handeye, flange, out, format, overlay, plot3d, correspondence;
   std::string profile = "auto";
   int max_seeds = 20;
+  int follow_ends = 400;
   int points = 100;
   int click_radius = 8;
   double min_depth = 100, max_depth = 3000;
@@ -55,6 +56,8 @@ Status runPath(const PathArguments& args, std::ostream& out) {
   if (!psvs && (args.left.empty() || args.right.empty())) throw UsageError("two cameras need both --left and --right");
   if (args.max_seeds < 2 || args.max_seeds > 100)
     throw UsageError(detail::concat("--max-seeds ", args.max_seeds, ": must be in 2..100"));
+  if (args.follow_ends < 0 || args.follow_ends > 10000)
+    throw UsageError(detail::concat("--follow-ends ", args.follow_ends, ": must be in 0..10000"));
   if (args.points < 3 || args.points > 1000)
     throw UsageError(detail::concat("--points ", args.points, ": must be in 3..1000"));
   auto format = pathFormatFromString(args.format);
@@ -113,6 +116,7 @@ Status runPath(const PathArguments& args, std::ostream& out) {
 
   PathParameters parameters;
   parameters.max_seeds = args.max_seeds;
+  parameters.follow_ends_px = args.follow_ends;
   parameters.points = args.points;
   parameters.depth = {args.min_depth, args.max_depth};
   if (!(parameters.depth.min_mm > 0 && parameters.depth.max_mm > parameters.depth.min_mm))
@@ -208,6 +212,11 @@ void addPathCommand(CLI::App& app, Action& action) {
   command->add_option("--click-radius", args->click_radius, "px around a --seam click searched for an edge")
       ->capture_default_str();
   command->add_option("--max-seeds", args->max_seeds, "seeds of the correspondence, 2..100")->capture_default_str();
+  command
+      ->add_option("--follow-ends", args->follow_ends,
+                   "px a step seam's free ends are followed on the grey image where the edge image lost\n"
+                   "them (0: the seams as picked), 0..10000")
+      ->capture_default_str();
   command->add_option("--points", args->points, "path points per seam, 3..1000, equally spaced in 3D")
       ->capture_default_str();
   command->add_option("--profile", args->profile, "seam profile for sub-pixel refinement: auto, line, bright, step")

@@ -5,8 +5,10 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <deque>
 #include <limits>
 #include <numeric>
+#include <opencv2/imgproc.hpp>
 #include <span>
 
 #include "rounding.h"
@@ -162,7 +164,9 @@ namespace {
 // A crossing belongs to the candidate's copy when its offset is within this of the offset
 // propagated to it.
 constexpr double kMaxCrossingInconsistencyPx = 4.0;
-constexpr double kMaxStepShiftPx = 1.5;  // a step's row crossing from its edge pixel, across the seam
+constexpr double kMaxStepShiftPx = 1.5;
+constexpr size_t kMaxGapRows = 10;  // the propagation is seeded again across the other copy's gaps  // a step's row
+                                    // crossing from its edge pixel, across the seam
 
 // Sorted columns per row, all rows in one array (rows by their start offsets).
 struct RowColumns {
@@ -977,14 +981,208 @@ void remeasureLateralJumps(const cv::Mat& grey, const std::vector<OrderedPolylin
   }
 }
 
+bool inSeam(const RowColumns& seam_rows, cv::Point p) {
+  const auto row = seam_rows.row(p.y);
+  return std::binary_search(row.begin(), row.end(), p.x);
+}
+
+// A free end of the seam: no seam pixel within 2 px lies ahead of it (along `outward`, a
+// unit vector). A count of neighbours does not tell: Canny's edge can be 2 px thick.
+bool isFreeEnd(const RowColumns& seam_rows, cv::Point end, cv::Point2d outward) {
+  for (int dy = -2; dy <= 2; ++dy)
+    for (int dx = -2; dx <= 2; ++dx)
+      if (dx * outward.x + dy * outward.y > 0.7 && inSeam(seam_rows, {end.x + dx, end.y + dy})) return false;
+  return true;
+}
+
+// The line through the last `count` points (total least squares): a point on it and its unit
+// direction.
+std::pair<cv::Point2d, cv::Point2d> fitLine(const std::deque<cv::Point2d>& points, size_t count) {
+  const auto first = points.end() - static_cast<long>(std::min(count, points.size()));
+  cv::Point2d centre(0, 0);
+  for (auto p = first; p != points.end(); ++p) centre += *p;
+  centre /= static_cast<double>(points.end() - first);
+  double sxx = 0, sxy = 0, syy = 0;
+  for (auto p = first; p != points.end(); ++p) {
+    const cv::Point2d d = *p - centre;
+    sxx += d.x * d.x;
+    sxy += d.x * d.y;
+    syy += d.y * d.y;
+  }
+  const double angle = 0.5 * std::atan2(2 * sxy, sxx - syy);
+  return {centre, {std::cos(angle), std::sin(angle)}};
+}
+
+// Where the edge image loses a seam before its end (Canny's hysteresis drops a stretch the
+// texture weakens; the band the operator erased around the plate's outline), the grey image
+// usually still has it. From each free end of an open polyline the seam is followed on the
+// grey image, a row at a time where it is steep and a column at a time where it is not.
+// A crossing is the seam's when it lies within kExtendGatePx (across the seam) of the line
+// through the last kExtendPredictPoints crossings, has the polarity of the seam's last
+// kExtendFitPoints pixels and kExtendMinContrast..kExtendMaxContrast of their median
+// contrast, and the grey levels on both sides stay within kExtendMaxLevelChange of that
+// contrast from theirs. The upper bound and the levels stop it where the seam meets the
+// plate's outline (a stronger step, and the background on one side); a weaker stretch
+// ends it after kExtendMaxMisses rows. Returns the pixels added (8-connected to the ends).
+constexpr size_t kExtendFitPoints = 12;
+constexpr double kExtendGatePx = 1.0;
+constexpr double kExtendMinContrast = 0.6;
+constexpr double kExtendMaxContrast = 1.5;
+constexpr int kExtendMaxOnSeam = 3;
+constexpr int kExtendMaxMisses = 2;
+constexpr double kExtendMaxLevelChange = 0.6;
+constexpr size_t kExtendTrimmed = 1;
+constexpr size_t kExtendPredictPoints = 6;
+std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<OrderedPolyline>& ordered,
+                                      const RowColumns& seam_rows, SeamProfile profile, const SubpixelOptions& subpixel,
+                                      int max_steps) {
+  std::vector<cv::Point> added;
+  const int margin = subpixel.half_window + 2;
+  auto measure = [&](cv::Point pixel, bool steep, double start) -> std::optional<cv::Point2d> {
+    const auto crossing = refineTwice(grey, steep, steep ? pixel.y : pixel.x, start, profile, subpixel);
+    if (!crossing) return std::nullopt;
+    return steep ? cv::Point2d(crossing->position, pixel.y) : cv::Point2d(pixel.x, crossing->position);
+  };
+  // The grey levels 2-3 px on either side of the seam (a step's two surfaces).
+  auto sideLevels = [&](const cv::Point2d& at, const cv::Point2d& normal) {
+    std::pair<double, double> levels{0, 0};
+    for (double d : {2.0, 3.0}) {
+      levels.first += 0.5 * bilinear(grey, at.x - d * normal.x, at.y - d * normal.y);
+      levels.second += 0.5 * bilinear(grey, at.x + d * normal.x, at.y + d * normal.y);
+    }
+    return levels;
+  };
+  for (const auto& polyline : ordered) {
+    if (polyline.closed || polyline.pixels.size() < kExtendFitPoints) continue;
+    for (const bool at_back : {false, true}) {
+      const size_t n = polyline.pixels.size();
+      const cv::Point polyline_end = at_back ? polyline.pixels.back() : polyline.pixels.front();
+      // The last pixels toward the end, measured across the seam.
+      const cv::Point2d chord =
+          cv::Point2d(polyline_end) -
+          cv::Point2d(at_back ? polyline.pixels[n - kExtendFitPoints] : polyline.pixels[kExtendFitPoints - 1]);
+      const double chord_length = std::hypot(chord.x, chord.y);
+      if (chord_length < 0.5 * kExtendFitPoints) continue;
+      const cv::Point2d outward = chord / chord_length;
+      // orderSeam's walk can stop short of the last pixels of a 2 px thick edge: go on to
+      // them. Seam pixels still ahead after that: not a free end (a junction, a loop).
+      cv::Point end = polyline_end;
+      for (size_t step = 0; step < kExtendFitPoints / 2 && !isFreeEnd(seam_rows, end, outward); ++step) {
+        cv::Point ahead = end;
+        double farthest = 0;
+        for (int dy = -2; dy <= 2; ++dy)
+          for (int dx = -2; dx <= 2; ++dx)
+            if (dx * outward.x + dy * outward.y > farthest && inSeam(seam_rows, {end.x + dx, end.y + dy})) {
+              farthest = dx * outward.x + dy * outward.y;
+              ahead = {end.x + dx, end.y + dy};
+            }
+        end = ahead;
+      }
+      if (!isFreeEnd(seam_rows, end, outward)) continue;
+      bool steep = std::abs(chord.y) >= 0.5 * chord_length;
+      std::deque<cv::Point2d> recent;
+      std::vector<double> contrasts, minus_levels, plus_levels;
+      const cv::Point2d chord_normal(-chord.y / chord_length, chord.x / chord_length);
+      for (size_t k = 0; k < kExtendFitPoints; ++k) {
+        const cv::Point p =
+            at_back ? polyline.pixels[n - kExtendFitPoints + k] : polyline.pixels[kExtendFitPoints - 1 - k];
+        const auto m = measure(p, steep, steep ? p.x : p.y);
+        if (!m) continue;
+        recent.push_back(*m);
+        contrasts.push_back(crossContrast(grey, *m, chord_normal, profile));
+        const auto levels = sideLevels(*m, chord_normal);
+        minus_levels.push_back(levels.first);
+        plus_levels.push_back(levels.second);
+      }
+      if (end != polyline_end) {
+        if (const auto m = measure(end, steep, steep ? end.x : end.y)) {
+          recent.push_back(*m);
+          if (recent.size() > kExtendFitPoints) recent.pop_front();
+        }
+      }
+      if (recent.size() < kExtendFitPoints * 2 / 3) continue;
+      const double polarity = medianOf(contrasts) < 0 ? -1.0 : 1.0;
+      for (double& c : contrasts) c *= polarity;
+      const double seam_contrast = medianOf(contrasts);
+      if (!(seam_contrast > 0)) continue;
+      const double minus_level = medianOf(minus_levels), plus_level = medianOf(plus_levels);
+      cv::Point previous = end;
+      cv::Point2d current = recent.back();
+      cv::Point2d previous_direction = chord, seam_normal = chord_normal;
+      int on_seam_run = 0, misses = 0;
+      std::vector<size_t> step_ends{added.size()};  // the size of `added` after each step
+      // Where the seam meets the plate's outline, one side turns into the background.
+      auto levelsWithin = [&](const cv::Point2d& at, const cv::Point2d& normal) {
+        const auto [minus, plus] = sideLevels(at, normal);
+        const double allowed = kExtendMaxLevelChange * seam_contrast;
+        return std::abs(minus - minus_level) <= allowed && std::abs(plus - plus_level) <= allowed;
+      };
+      auto contrastWithin = [&](double contrast) {
+        return contrast >= kExtendMinContrast * seam_contrast && contrast <= kExtendMaxContrast * seam_contrast;
+      };
+      for (int step = 0; step < max_steps; ++step) {
+        // A line through the last few crossings: short enough to follow a bend.
+        auto [centre, direction] = fitLine(recent, kExtendPredictPoints);
+        if (direction.dot(previous_direction) < 0) direction = -direction;
+        previous_direction = direction;
+        steep = std::abs(direction.y) >= 0.5;
+        // The next row (or column), and the crossing the line predicts there.
+        const int next = static_cast<int>(std::lround(steep ? current.y : current.x)) +
+                         ((steep ? direction.y : direction.x) > 0 ? 1 : -1);
+        const double predicted = steep ? centre.x + direction.x * (next - centre.y) / direction.y
+                                       : centre.y + direction.y * (next - centre.x) / direction.x;
+        const cv::Point pixel = steep ? cv::Point(static_cast<int>(std::lround(predicted)), next)
+                                      : cv::Point(next, static_cast<int>(std::lround(predicted)));
+        if (pixel.x < margin || pixel.y < margin || pixel.x >= grey.cols - margin || pixel.y >= grey.rows - margin)
+          break;
+        // The normal keeps the side it had, so a step's contrast keeps its sign.
+        cv::Point2d normal(-direction.y, direction.x);
+        if (normal.dot(seam_normal) < 0) normal = -normal;
+        seam_normal = normal;
+        const auto m = measure(pixel, steep, predicted);
+        // The gate is across the seam: a miss along the row of a 45 deg seam is 0.7 of it.
+        const bool found =
+            m && std::abs(((steep ? m->x : m->y) - predicted) * (steep ? direction.y : direction.x)) <= kExtendGatePx &&
+            contrastWithin(polarity * crossContrast(grey, *m, normal, profile)) && levelsWithin(*m, normal);
+        if (!found) {
+          // A row or two where the texture hides the step: on along the curve.
+          if (++misses > kExtendMaxMisses) break;
+          current = steep ? cv::Point2d(predicted, next) : cv::Point2d(next, predicted);
+          continue;
+        }
+        misses = 0;
+        const cv::Point reached(static_cast<int>(std::lround(m->x)), static_cast<int>(std::lround(m->y)));
+        if (std::find(added.begin(), added.end(), reached) != added.end()) break;
+        // A few pixels of the seam's own edge on the way (what an edge detector kept of a
+        // weak stretch) are passed; running along it, the seam has closed on itself.
+        on_seam_run = inSeam(seam_rows, reached) ? on_seam_run + 1 : 0;
+        if (on_seam_run > kExtendMaxOnSeam) break;
+        cv::LineIterator line(previous, reached, 8);
+        for (int i = 0; i < line.count; ++i, ++line) {
+          if (i > 0 && !inSeam(seam_rows, line.pos())) added.push_back(line.pos());
+        }
+        previous = reached;
+        current = *m;
+        recent.push_back(current);
+        if (recent.size() > kExtendFitPoints) recent.pop_front();
+        step_ends.push_back(added.size());
+      }
+      // The last crossings before the trace stopped are where the step fades into what
+      // stopped it (the plate's outline, the texture): dropped.
+      added.resize(step_ends[step_ends.size() > kExtendTrimmed ? step_ends.size() - 1 - kExtendTrimmed : 0]);
+    }
+  }
+  return added;
+}
+
 }  // namespace
 
-Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::vector<cv::Point>& seam_pixels,
+Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::vector<cv::Point>& picked_pixels,
                                           const MatchGeometry& geometry, const CorrespondenceOptions& options) {
   if (options.max_seeds < 2 || options.max_seeds > 100) {
     return Status::error(detail::concat("max seeds = ", options.max_seeds, ": must be in 2..100"));
   }
-  if (seam_pixels.empty()) return Status::error("the seam has no pixels");
+  if (picked_pixels.empty()) return Status::error("the seam has no pixels");
   for (const cv::Mat* image :
        {&images.reference_grey, &images.other_grey, &images.reference_edges, &images.other_edges}) {
     if (image->empty()) return Status::error("an input image is empty");
@@ -997,13 +1195,32 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     return Status::error("edge images must be 8-bit, one channel");
   }
   const cv::Rect bounds(0, 0, images.reference_grey.cols, images.reference_grey.rows);
-  for (const auto& p : seam_pixels) {
+  for (const auto& p : picked_pixels) {
     if (!bounds.contains(p)) return Status::error(detail::concat("seam pixel (", p.x, ", ", p.y, ") is off the image"));
   }
 
   SeamCorrespondence result;
-  const std::vector<OrderedPolyline> ordered = orderSeam(seam_pixels, options.order);
-  const RowColumns seam_rows = indexPixels(seam_pixels);
+  const SeamProfile profile = options.profile == SeamProfile::kAuto
+                                  ? classifySeamProfile(images.reference_grey, picked_pixels, options.subpixel)
+                                  : options.profile;
+  std::vector<OrderedPolyline> ordered = orderSeam(picked_pixels, options.order);
+  RowColumns seam_rows = indexPixels(picked_pixels);
+  std::vector<cv::Point> seam_pixels = picked_pixels;
+  // Only step seams: a dark line's thresholded skeleton already runs to the line's ends
+  // (followed further, it ran on into the dark texture past them).
+  if (options.follow_ends_px > 0 && profile == SeamProfile::kStep) {
+    const std::vector<cv::Point> extension =
+        followSeamEnds(images.reference_grey, ordered, seam_rows, profile, options.subpixel, options.follow_ends_px);
+    if (!extension.empty()) {
+      seam_pixels.insert(seam_pixels.end(), extension.begin(), extension.end());
+      std::sort(seam_pixels.begin(), seam_pixels.end(),
+                [](const cv::Point& a, const cv::Point& b) { return a.y != b.y ? a.y < b.y : a.x < b.x; });
+      seam_pixels.erase(std::unique(seam_pixels.begin(), seam_pixels.end()), seam_pixels.end());
+      ordered = orderSeam(seam_pixels, options.order);
+      seam_rows = indexPixels(seam_pixels);
+    }
+  }
+  result.followed_pixels = static_cast<int>(seam_pixels.size() - picked_pixels.size());
   cv::Point2d centroid(0, 0);
   int min_x = bounds.width, max_x = 0;
   for (const auto& p : seam_pixels) {
@@ -1154,29 +1371,66 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     candidate.seed_count = static_cast<int>(queue.size());
     // 3. Propagation along the other view's connected edge, the offset kept continuous.
     const size_t max_propagated = 6 * seam_pixels.size() + 100;
-    for (size_t head = 0; head < queue.size() && queue.size() < max_propagated; ++head) {
-      const auto [pixel, offset] = queue[head];
-      const size_t centre = grid_index(pixel.x, pixel.y);
-      for (const Neighbour& neighbour : neighbours) {
-        const auto at = static_cast<size_t>(static_cast<long>(centre) + neighbour.step);
-        const uchar cell = grid[at];
-        if (cell == 0 || cell == reached_mark) continue;
-        const int x = pixel.x + neighbour.dx, y = pixel.y + neighbour.dy;
-        const auto ref_row = seam_rows.row(y);
-        if (ref_row.empty()) continue;
-        const int ref_x = nearestColumn(ref_row, x - offset);
-        const double new_offset = x - ref_x;
-        if (std::abs(new_offset - offset) > options.propagation_step_px + 1.0) continue;
-        grid.change(at, reached_mark);
-        queue.push_back({{x, y}, new_offset});
+    auto spread = [&](size_t head) {
+      for (; head < queue.size() && queue.size() < max_propagated; ++head) {
+        const auto [pixel, offset] = queue[head];
+        const size_t centre = grid_index(pixel.x, pixel.y);
+        for (const Neighbour& neighbour : neighbours) {
+          const auto at = static_cast<size_t>(static_cast<long>(centre) + neighbour.step);
+          const uchar cell = grid[at];
+          if (cell == 0 || cell == reached_mark) continue;
+          const int x = pixel.x + neighbour.dx, y = pixel.y + neighbour.dy;
+          const auto ref_row = seam_rows.row(y);
+          if (ref_row.empty()) continue;
+          const int ref_x = nearestColumn(ref_row, x - offset);
+          const double new_offset = x - ref_x;
+          if (std::abs(new_offset - offset) > options.propagation_step_px + 1.0) continue;
+          grid.change(at, reached_mark);
+          queue.push_back({{x, y}, new_offset});
+        }
       }
+    };
+    spread(0);
+    // Across the other copy's gaps (Canny breaks a step where the texture weakens it): a seam
+    // row the propagation missed, within kMaxGapRows of a reached one, is seeded again with
+    // the other-view edge pixels at that row's offset (+- the propagation step).
+    const auto seam_row_count = static_cast<size_t>(seam_rows.rowCount());
+    std::vector<double> row_offset(seam_row_count);
+    auto mark_rows = [&] {
+      std::fill(row_offset.begin(), row_offset.end(), std::numeric_limits<double>::quiet_NaN());
+      for (const auto& [pixel, offset] : queue) {
+        const int index = pixel.y - seam_rows.first_row;
+        if (index >= 0 && index < static_cast<int>(seam_row_count)) row_offset[static_cast<size_t>(index)] = offset;
+      }
+    };
+    for (mark_rows(); queue.size() < max_propagated; mark_rows()) {
+      const size_t before = queue.size();
+      for (size_t index = 0; index < seam_row_count; ++index) {
+        if (!std::isnan(row_offset[index])) continue;
+        double offset = std::numeric_limits<double>::quiet_NaN();
+        for (size_t d = 1; d <= kMaxGapRows && std::isnan(offset); ++d) {
+          if (index >= d && !std::isnan(row_offset[index - d])) offset = row_offset[index - d];
+          if (index + d < seam_row_count && !std::isnan(row_offset[index + d])) offset = row_offset[index + d];
+        }
+        if (std::isnan(offset)) continue;
+        const int y = seam_rows.first_row + static_cast<int>(index);
+        if (y < window_y0 || y > window_y1) continue;
+        const int reach = static_cast<int>(options.propagation_step_px + 1.0);
+        for (const int ref_x : seam_rows.row(y)) {
+          const int centre_x = static_cast<int>(std::lround(ref_x + offset));
+          for (int x = std::max(centre_x - reach, window_x0); x <= std::min(centre_x + reach, window_x1); ++x) {
+            const size_t at = grid_index(x, y);
+            if (grid[at] == 0 || grid[at] == reached_mark) continue;
+            grid.change(at, reached_mark);
+            queue.push_back({{x, y}, static_cast<double>(x - ref_x)});
+          }
+        }
+      }
+      if (queue.size() == before) break;
+      spread(before);
     }
-    std::vector<uchar> row_seen(static_cast<size_t>(seam_rows.rowCount()), 0);
-    for (const auto& [pixel, offset] : queue) {
-      const int index = pixel.y - seam_rows.first_row;
-      if (index >= 0 && index < static_cast<int>(row_seen.size())) row_seen[static_cast<size_t>(index)] = 1;
-    }
-    candidate.covered_rows = static_cast<int>(std::count(row_seen.begin(), row_seen.end(), 1));
+    candidate.covered_rows =
+        static_cast<int>(std::count_if(row_offset.begin(), row_offset.end(), [](double o) { return !std::isnan(o); }));
     return candidate;
   };
 
@@ -1195,9 +1449,6 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
   }
   if (best_coverage <= 0) return Status::error("no seed found at the histogram's peaks: no correspondence found");
 
-  const SeamProfile profile = options.profile == SeamProfile::kAuto
-                                  ? classifySeamProfile(images.reference_grey, seam_pixels, options.subpixel)
-                                  : options.profile;
   const double min_sine = std::sin(options.min_scanline_angle_deg * M_PI / 180.0);
   const double min_shallow_sine = std::sin(options.min_shallow_angle_deg * M_PI / 180.0);
 

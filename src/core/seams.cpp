@@ -1,10 +1,12 @@
 #include "seampilot/core/seams.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <numbers>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 
 namespace seampilot {
 namespace {
@@ -233,6 +235,149 @@ Status SeamSet::addSeam(std::vector<cv::Point> pixels, Seam::Origin origin, std:
   return Status::ok();
 }
 
+namespace {
+
+// The 8-connected free edge pixels reachable from the pixels already in `pixels` (from index
+// `from` on), appended to it; `in_seam` and `blocked` are updated.
+void floodFill(const cv::Mat& edges, std::vector<cv::Point>& pixels, std::size_t from, cv::Mat& blocked,
+               cv::Mat& in_seam) {
+  for (std::size_t next = from; next < pixels.size(); ++next) {
+    const cv::Point p = pixels[next];
+    for (int dy = -1; dy <= 1; ++dy) {
+      const int y = p.y + dy;
+      if (y < 0 || y >= edges.rows) continue;
+      const std::uint8_t* edge_row = edges.ptr<std::uint8_t>(y);
+      std::uint8_t* blocked_row = blocked.ptr<std::uint8_t>(y);
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int x = p.x + dx;
+        if (x < 0 || x >= edges.cols || edge_row[x] == 0 || blocked_row[x] != 0) continue;
+        blocked_row[x] = 1;
+        in_seam.at<std::uint8_t>(y, x) = 1;
+        pixels.emplace_back(x, y);
+      }
+    }
+  }
+}
+
+bool inImage(const cv::Mat& image, cv::Point p) {
+  return p.x >= 0 && p.y >= 0 && p.x < image.cols && p.y < image.rows;
+}
+
+// A free end: a seam pixel whose seam neighbours all touch each other (one neighbour, or two
+// of a staircase step).
+bool isFreeEnd(const cv::Mat& in_seam, cv::Point p) {
+  std::array<cv::Point, 8> neighbours;
+  int count = 0;
+  for (int dy = -1; dy <= 1; ++dy) {
+    for (int dx = -1; dx <= 1; ++dx) {
+      const cv::Point q(p.x + dx, p.y + dy);
+      if ((dx != 0 || dy != 0) && inImage(in_seam, q) && in_seam.at<std::uint8_t>(q) != 0) neighbours[count++] = q;
+    }
+  }
+  if (count == 0) return false;
+  for (int i = 0; i < count; ++i)
+    for (int j = i + 1; j < count; ++j)
+      if (chebyshev(neighbours[i], neighbours[j]) > 1) return false;
+  return true;
+}
+
+// The outward direction at a free end: from the seam's pixels kSeedDirectionPx steps back
+// along it (8-connected steps) to the end. Nothing when the seam is shorter than that or
+// branches (the pixels that far back spread over more than 2 px).
+std::optional<cv::Point2d> endDirection(const cv::Mat& in_seam, cv::Point end) {
+  std::vector<cv::Point> frontier{end}, visited{end};
+  for (int step = 0; step < kSeedDirectionPx; ++step) {
+    std::vector<cv::Point> next;
+    for (const cv::Point p : frontier) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const cv::Point q(p.x + dx, p.y + dy);
+          if (!inImage(in_seam, q) || in_seam.at<std::uint8_t>(q) == 0) continue;
+          if (std::find(visited.begin(), visited.end(), q) != visited.end()) continue;
+          visited.push_back(q);
+          next.push_back(q);
+        }
+      }
+    }
+    if (next.empty()) return std::nullopt;
+    frontier = std::move(next);
+  }
+  cv::Point2d back(0, 0);
+  for (const cv::Point p : frontier) {
+    for (const cv::Point q : frontier)
+      if (chebyshev(p, q) > 2) return std::nullopt;
+    back += cv::Point2d(p);
+  }
+  back /= static_cast<double>(frontier.size());
+  const cv::Point2d direction = cv::Point2d(end) - back;
+  return direction / std::hypot(direction.x, direction.y);
+}
+
+}  // namespace
+
+std::vector<cv::Point> traceSeedSeam(const cv::Mat& edges, cv::Point start, const cv::Mat& blocked_pixels) {
+  SP_CHECK(edges.type() == CV_8UC1);
+  SP_CHECK(cv::Rect(cv::Point(), edges.size()).contains(start) && edges.at<std::uint8_t>(start) != 0);
+  SP_CHECK(blocked_pixels.empty() || (blocked_pixels.size() == edges.size() && blocked_pixels.type() == CV_8UC1));
+  // `blocked` marks taken and visited pixels, `in_seam` the seam's pixels (bridges included).
+  cv::Mat blocked = blocked_pixels.empty() ? cv::Mat::zeros(edges.size(), CV_8UC1) : blocked_pixels.clone();
+  cv::Mat in_seam = cv::Mat::zeros(edges.size(), CV_8UC1);
+  std::vector<cv::Point> pixels{start};
+  blocked.at<std::uint8_t>(start) = 1;
+  in_seam.at<std::uint8_t>(start) = 1;
+  floodFill(edges, pixels, 0, blocked, in_seam);
+
+  // Bridges: from each free end, the nearest free edge pixel ahead. Canny breaks a step seam
+  // where the texture weakens it or at a sharp corner, and the operator means the whole seam.
+  const double min_cosine = std::cos(kSeedBridgeConeDeg * std::numbers::pi / 180.0);
+  std::vector<cv::Point> tried;
+  for (int bridges = 0; bridges < kMaxSeedBridges;) {
+    bool bridged = false;
+    for (std::size_t i = 0; i < pixels.size() && !bridged; ++i) {
+      const cv::Point end = pixels[i];
+      if (!isFreeEnd(in_seam, end) || std::find(tried.begin(), tried.end(), end) != tried.end()) continue;
+      tried.push_back(end);
+      const auto direction = endDirection(in_seam, end);
+      if (!direction) continue;
+      cv::Point target(-1, -1);
+      int best = kSeedBridgePx * kSeedBridgePx + 1;
+      for (int y = std::max(0, end.y - kSeedBridgePx); y <= std::min(edges.rows - 1, end.y + kSeedBridgePx); ++y) {
+        for (int x = std::max(0, end.x - kSeedBridgePx); x <= std::min(edges.cols - 1, end.x + kSeedBridgePx); ++x) {
+          if (edges.at<std::uint8_t>(y, x) == 0 || blocked.at<std::uint8_t>(y, x) != 0) continue;
+          const int dx = x - end.x, dy = y - end.y, d2 = dx * dx + dy * dy;
+          // Two pixels apart is a gap, not a bridge (a touching pixel is already in the seam).
+          if (d2 >= best || d2 <= 2) continue;
+          if (dx * direction->x + dy * direction->y < min_cosine * std::sqrt(static_cast<double>(d2))) continue;
+          best = d2;
+          target = {x, y};
+        }
+      }
+      if (target.x < 0) continue;
+      // The bridge's pixels (not edge pixels) join the seam, so it stays one 8-connected
+      // curve; a bridge through a taken pixel is not built.
+      const std::vector<cv::Point> bridge = rasterizeLine(end, target);
+      if (std::any_of(bridge.begin() + 1, bridge.end() - 1, [&](cv::Point q) {
+            return blocked.at<std::uint8_t>(q) != 0 && in_seam.at<std::uint8_t>(q) == 0;
+          })) {
+        continue;
+      }
+      const std::size_t from = pixels.size();
+      for (auto q = bridge.begin() + 1; q != bridge.end(); ++q) {
+        if (in_seam.at<std::uint8_t>(*q) != 0) continue;
+        blocked.at<std::uint8_t>(*q) = 1;
+        in_seam.at<std::uint8_t>(*q) = 1;
+        pixels.push_back(*q);
+      }
+      floodFill(edges, pixels, from, blocked, in_seam);
+      bridged = true;
+      ++bridges;
+    }
+    if (!bridged) break;
+  }
+  sortUnique(pixels);
+  return pixels;
+}
+
 Status SeamSet::addBySeed(const cv::Mat& edges, cv::Point click, int radius, int* new_id) {
   if (Status status = checkEdges(edges); !status) return status;
   if (Status status = checkInside(click, "click"); !status) return status;
@@ -264,26 +409,7 @@ Status SeamSet::addBySeed(const cv::Mat& edges, cv::Point click, int radius, int
     }
   }
 
-  // Flood fill over free edge pixels; `blocked` marks taken and visited pixels.
-  cv::Mat blocked = takenMask();
-  std::vector<cv::Point> pixels{start};
-  blocked.at<std::uint8_t>(start) = 1;
-  for (std::size_t next = 0; next < pixels.size(); ++next) {
-    const cv::Point p = pixels[next];
-    for (int dy = -1; dy <= 1; ++dy) {
-      const int y = p.y + dy;
-      if (y < 0 || y >= image_size_.height) continue;
-      const std::uint8_t* edge_row = edges.ptr<std::uint8_t>(y);
-      std::uint8_t* blocked_row = blocked.ptr<std::uint8_t>(y);
-      for (int dx = -1; dx <= 1; ++dx) {
-        const int x = p.x + dx;
-        if (x < 0 || x >= image_size_.width || edge_row[x] == 0 || blocked_row[x] != 0) continue;
-        blocked_row[x] = 1;
-        pixels.emplace_back(x, y);
-      }
-    }
-  }
-  sortUnique(pixels);
+  std::vector<cv::Point> pixels = traceSeedSeam(edges, start, takenMask());
   return addSeam(std::move(pixels), Seam::Origin::Edge, {}, {}, new_id);
 }
 

@@ -66,6 +66,9 @@ Status PathParameters::validate() const {
   if (max_seeds < 2 || max_seeds > 100)
     return Status::error(detail::concat("max seeds ", max_seeds, ": must be in 2..100"));
   if (points < 3 || points > 1000) return Status::error(detail::concat("points ", points, ": must be in 3..1000"));
+  if (follow_ends_px < 0 || follow_ends_px > 10000) {
+    return Status::error(detail::concat("follow ends ", follow_ends_px, " px: must be in 0..10000"));
+  }
   if (!(depth.min_mm > 0 && depth.max_mm > depth.min_mm)) {
     return Status::error(detail::concat("depth range ", depth.min_mm, "..", depth.max_mm, " mm: need 0 < min < max"));
   }
@@ -377,6 +380,7 @@ Status SeamJob::correspond(const PathParameters& parameters, const JobProgress& 
   CorrespondenceOptions options;
   options.max_seeds = parameters.max_seeds;
   options.profile = parameters.profile;
+  options.follow_ends_px = parameters.follow_ends_px;
   const ViewImages images{greyOf(inputs_->reference_image), greyOf(inputs_->other_image), outputs_->reference_edges,
                           outputs_->other_edges};
   std::vector<SeamCorrespondence> correspondences;

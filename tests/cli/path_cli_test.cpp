@@ -431,6 +431,7 @@ TEST_F(PathCli, FailuresExitWithAMessageAndWriteNothing) {
   expect_failure(with({{"--points", "2"}}), 2, "--points 2");
   expect_failure(with({{"--points", "1001"}}), 2, "--points 1001");
   expect_failure(with({{"--max-seeds", "1"}}), 2, "--max-seeds 1");
+  expect_failure(with({{"--follow-ends", "-1"}}), 2, "--follow-ends -1: must be in 0..10000");
   expect_failure(with({{"--format", "xml"}}), 2, "unknown path format");
   expect_failure(with({{"--seam", "abc"}}), 2, "not a number");
   expect_failure(with({{"--line", "10,10,10.2,10"}}), 2, "--line 10,10,10.2,10: the end points are the same");
@@ -464,7 +465,7 @@ TEST(PathCliUsage, HelpDocumentsEveryOption) {
   EXPECT_EQ(run.code, 0);
   for (const char* option :
        {"--rig", "--complex", "--left", "--right", "--pipeline", "--seam", "--area", "--line", "--arc", "--max-seeds",
-        "--points", "--handeye", "--flange", "--out", "--format", "--overlay", "--plot3d"}) {
+        "--follow-ends", "--points", "--handeye", "--flange", "--out", "--format", "--overlay", "--plot3d"}) {
     EXPECT_THAT(run.out, HasSubstr(option));
   }
 }

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <opencv2/imgproc.hpp>
 #include <optional>
 #include <thread>
@@ -29,7 +30,15 @@ struct Measured {
   std::vector<Eigen::Vector3d> points;  // triangulated, camera frame
 };
 
-std::vector<Measured> runPsvs(const PsvsCase& c, bool click_left_copy, std::string* failure = nullptr) {
+// What a test changes in a PSVS run: the edge image before the click (a copy's edge lost
+// where the edge detector would lose it), the correspondence options.
+struct PsvsRunEdits {
+  std::function<void(cv::Mat1b& edges, const PsvsModel& model, const SeamGroundTruth& truth)> edit_edges;
+  CorrespondenceOptions options;
+};
+
+std::vector<Measured> runPsvs(const PsvsCase& c, bool click_left_copy, std::string* failure = nullptr,
+                              const PsvsRunEdits& edits = {}) {
   SynthesisOptions options;
   options.rig = SynthRig::kPsvs;
   options.scene.shape = c.shape;
@@ -51,6 +60,9 @@ std::vector<Measured> runPsvs(const PsvsCase& c, bool click_left_copy, std::stri
     test::eraseNear(edges, left_outline, 3);
     test::eraseNear(edges, right_outline, 3);
   }
+  if (edits.edit_edges) {
+    for (const auto& truth : scene.ground_truth.seams) edits.edit_edges(edges, geometry.model(), truth);
+  }
   std::vector<Measured> results;
   for (const auto& truth : scene.ground_truth.seams) {
     // Click on the copy of the seam's middle point.
@@ -58,7 +70,7 @@ std::vector<Measured> runPsvs(const PsvsCase& c, bool click_left_copy, std::stri
     const Eigen::Vector2d click = click_left_copy ? pixels->left : pixels->right;
     const auto seam = test::componentNear(edges, {click.x(), click.y()});
     EXPECT_GT(seam.size(), 20u);
-    const auto correspondence = correspondSeam({grey8, grey8, edges, edges}, seam, geometry);
+    const auto correspondence = correspondSeam({grey8, grey8, edges, edges}, seam, geometry, edits.options);
     if (!correspondence) {
       if (failure) *failure = correspondence.message();
       ADD_FAILURE() << correspondence.message();
@@ -213,19 +225,68 @@ TEST(Correspondence, PsvsMeetsTargets) {
   // A row or two where the texture out-gradients the step are measured again next to the
   // seam (1.183 mm max before).
   expectTargets(errorsOf(runPsvs({SeamShape::kSquare, SeamStyle::kStepEdge}, false)), "psvs step square");
+  // Canny breaks these step seams into pieces: the click bridges the gaps along the seam
+  // (45.7 % covered before), the propagation re-seeds across the other copy's gaps (66.0 %)
+  // and the ends are followed on the grey image into the band erased around the outline.
+  expectTargets(errorsOf(runPsvs({SeamShape::kPolyline, SeamStyle::kStepEdge}, false)), "psvs step polyline");
+  expectTargets(errorsOf(runPsvs({SeamShape::kArc, SeamStyle::kStepEdge}, false)), "psvs step arc");
 }
 
-// Open step seams: the points are within the accuracy targets, but the clicked Canny
-// component covers only 45-92 % of the seam (the coverage is in the known gaps below).
-TEST(Correspondence, OpenStepSeamsMeetTheAccuracyTargets) {
-  expectAccuracy(errorsOf(runPsvs({SeamShape::kPolyline, SeamStyle::kStepEdge}, false)), "psvs step polyline");
-  expectAccuracy(errorsOf(runPsvs({SeamShape::kArc, SeamStyle::kStepEdge}, false)), "psvs step arc");
+// The PSVS straight step seam's points are within the accuracy targets, but it is covered
+// only 60 % (in the known gaps below): Canny finds no edge on its lower third in either copy,
+// and the step there is weaker than 0.6 of the rest, so it is not followed on the grey image.
+TEST(Correspondence, PsvsStraightStepSeamMeetsTheAccuracyTargets) {
   // A 2 px sideways jump over two rows is measured again on the seam (1.048 mm max before).
   expectAccuracy(errorsOf(runPsvs({SeamShape::kStraight, SeamStyle::kStepEdge}, false)), "psvs step straight");
-  expectAccuracy(runStereo(SeamShape::kPolyline, SeamStyle::kStepEdge), "stereo step polyline");
-  // An unmatched sample's row crossing 5 px along the row, on the plate's outline, is put
-  // back on its pixel (1.620 mm max before).
-  expectAccuracy(runStereo(SeamShape::kArc, SeamStyle::kStepEdge), "stereo step arc");
+}
+
+// Erases the edge pixels within `radius` px of the copy's projection of the truth's samples
+// [from, to) (fractions of the seam).
+void eraseCopy(cv::Mat1b& edges, const PsvsModel& model, const SeamGroundTruth& truth, bool left_copy, double from,
+               double to, int radius) {
+  const auto n = static_cast<double>(truth.points.size());
+  for (auto i = static_cast<size_t>(from * n); i < static_cast<size_t>(to * n); ++i) {
+    const auto pixels = model.project(truth.points[i]);
+    if (!pixels) continue;
+    const Eigen::Vector2d pixel = left_copy ? pixels->left : pixels->right;
+    cv::circle(edges, cv::Point(cvRound(pixel.x()), cvRound(pixel.y())), radius, cv::Scalar(0), cv::FILLED);
+  }
+}
+
+// A fifth of the clicked copy's edge is gone above the click (as where the texture weakens
+// the step below Canny's threshold): the seam's end is followed on the grey image into it,
+// and the points there meet the accuracy targets. Without that the seam stops where its
+// edge did.
+TEST(Correspondence, StepSeamEndsAreFollowedOnTheGreyImage) {
+  PsvsRunEdits edits;
+  edits.edit_edges = [](cv::Mat1b& edges, const PsvsModel& model, const SeamGroundTruth& truth) {
+    eraseCopy(edges, model, truth, false, 0.1, 0.3, 3);
+  };
+  const auto followed = runPsvs({SeamShape::kArc, SeamStyle::kStepEdge}, false, nullptr, edits);
+  ASSERT_EQ(followed.size(), 1u);
+  std::printf("followed on the grey image: %d px\n", followed[0].correspondence.followed_pixels);
+  EXPECT_GT(followed[0].correspondence.followed_pixels, 10);
+  expectAccuracy(errorsOf(followed), "psvs step arc, followed on the grey image");
+  edits.options.follow_ends_px = 0;
+  const auto as_picked = runPsvs({SeamShape::kArc, SeamStyle::kStepEdge}, false, nullptr, edits);
+  ASSERT_EQ(as_picked.size(), 1u);
+  EXPECT_EQ(as_picked[0].correspondence.followed_pixels, 0);
+  std::printf("as picked: covers %.1f %%\n", 100 * as_picked[0].error.coverage);
+  // Followed for 17 px, to a stretch where the texture weakens the step below 0.6 of the
+  // seam's contrast: 77 % covered, from 64 %.
+  EXPECT_GE(followed[0].error.coverage, as_picked[0].error.coverage + 0.1);
+}
+
+// Three 9 px stretches of the other copy's edge are gone and there are only two seeds: the
+// propagation is seeded again across each gap, from the offsets next to it.
+TEST(Correspondence, PropagationCrossesGapsInTheOtherCopy) {
+  PsvsRunEdits edits;
+  edits.edit_edges = [](cv::Mat1b& edges, const PsvsModel& model, const SeamGroundTruth& truth) {
+    for (double at : {0.3, 0.5, 0.7}) eraseCopy(edges, model, truth, true, at, at + 0.01, 4);
+  };
+  edits.options.max_seeds = 2;
+  const auto results = runPsvs({SeamShape::kArc, SeamStyle::kStepEdge}, false, nullptr, edits);
+  expectTargets(errorsOf(results), "psvs step arc, gaps in the other copy");
 }
 
 TEST(Correspondence, StereoMeetsTargets) {
@@ -240,6 +301,15 @@ TEST(Correspondence, StereoMeetsTargets) {
   // measured along the columns.
   expectTargets(runStereo(SeamShape::kPolyline, SeamStyle::kDarkLine), "stereo line polyline");
   expectTargets(runStereo(SeamShape::kStraight, SeamStyle::kDarkLine, 76.0), "stereo shallow line");
+}
+
+// Open step seams: Canny breaks them at the zig-zag's corners and where the texture weakens
+// them; the click bridges the gaps (74.4 % of the polyline covered before), the ends are
+// followed on the grey image (92.0 % of the arc). An unmatched sample's row crossing 5 px
+// along the row, on the plate's outline, is put back on its pixel (1.620 mm max before).
+TEST(Correspondence, StereoOpenStepSeamsMeetTargets) {
+  expectTargets(runStereo(SeamShape::kPolyline, SeamStyle::kStepEdge), "stereo step polyline");
+  expectTargets(runStereo(SeamShape::kArc, SeamStyle::kStepEdge), "stereo step arc");
 }
 
 size_t directlyMeasured(const SeamCorrespondence& correspondence) {
@@ -313,17 +383,13 @@ TEST(Correspondence, PsvsTJunctionCoversBarAndStem) {
 // Cases that do not yet meet the targets (issue 3 stays open for them; the numbers are in
 // docs/performance.md). Run with --gtest_also_run_disabled_tests.
 TEST(Correspondence, DISABLED_StereoKnownGaps) {
-  for (SeamShape shape : {SeamShape::kStraight, SeamShape::kArc, SeamShape::kPolyline}) {
-    expectTargets(runStereo(shape, SeamStyle::kStepEdge), "stereo step " + toString(shape));
-  }
+  expectTargets(runStereo(SeamShape::kStraight, SeamStyle::kStepEdge), "stereo step straight");
 }
 
 TEST(Correspondence, DISABLED_PsvsKnownGaps) {
   expectTargets(errorsOf(runPsvs({SeamShape::kSquare, SeamStyle::kDarkLine}, false)), "psvs line square");
   expectTargets(errorsOf(runPsvs({SeamShape::kTJunction, SeamStyle::kDarkLine}, false)), "psvs line tjunction");
-  for (SeamShape shape : {SeamShape::kStraight, SeamShape::kPolyline, SeamShape::kArc}) {
-    expectTargets(errorsOf(runPsvs({shape, SeamStyle::kStepEdge}, false)), "psvs step " + toString(shape));
-  }
+  expectTargets(errorsOf(runPsvs({SeamShape::kStraight, SeamStyle::kStepEdge}, false)), "psvs step straight");
 }
 
 // The propagation grid is reused on a thread and cleared cell by cell: a correspondence run

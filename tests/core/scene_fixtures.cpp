@@ -5,6 +5,8 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/ximgproc.hpp>
 
+#include "seampilot/core/seams.h"
+
 namespace seampilot::test {
 
 cv::Mat1b edgesForStyle(const cv::Mat& grey8, SeamStyle style) {
@@ -57,24 +59,8 @@ std::vector<cv::Point> componentNear(const cv::Mat1b& edges, cv::Point2d pixel, 
       }
     }
   }
-  std::vector<cv::Point> component;
-  if (best.x < 0) return component;
-  cv::Mat1b seen = cv::Mat1b::zeros(edges.size());
-  std::vector<cv::Point> stack{best};
-  seen(best) = 1;
-  while (!stack.empty()) {
-    const cv::Point p = stack.back();
-    stack.pop_back();
-    component.push_back(p);
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx) {
-        const cv::Point q(p.x + dx, p.y + dy);
-        if (q.x < 0 || q.y < 0 || q.x >= edges.cols || q.y >= edges.rows || seen(q) || !edges(q)) continue;
-        seen(q) = 1;
-        stack.push_back(q);
-      }
-  }
-  return component;
+  if (best.x < 0) return {};
+  return traceSeedSeam(edges, best);
 }
 
 double distanceToPolyline(const Eigen::Vector3d& point, const std::vector<Eigen::Vector3d>& polyline, bool closed) {

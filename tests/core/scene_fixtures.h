@@ -23,7 +23,8 @@ std::vector<Eigen::Vector3d> plateOutline(const Scene& scene, double spacing_mm 
 // image polyline.
 void eraseNear(cv::Mat1b& edges, const std::vector<cv::Point2d>& outline, int radius);
 
-// The connected edge component nearest to `pixel` (8-connected, within `radius`).
+// The seam a seed click on the edge pixel nearest to `pixel` (within `radius`) picks
+// (traceSeedSeam).
 std::vector<cv::Point> componentNear(const cv::Mat1b& edges, cv::Point2d pixel, int radius = 6);
 
 // Distance (mm) from `point` to the polyline (closed joins the ends).

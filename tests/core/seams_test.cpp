@@ -257,6 +257,78 @@ TEST(SeamSetSeed, ErrorsSayWhatIsWrong) {
   EXPECT_EQ(seams.addBySeed(scene.edges, {25, 14}, 1).message(), "no edge pixel within 1 px of (25, 14)");
 }
 
+// Canny breaks a step seam where the texture weakens it: the click follows the seam across
+// gaps of up to kSeedBridgePx along its direction, and the bridge joins the seam.
+TEST(SeamSetSeed, BridgesGapsAlongTheSeamsDirection) {
+  cv::Mat edges = cv::Mat::zeros(kSize, CV_8UC1);
+  const std::vector<cv::Point> first = drawnLine({10, 20}, {30, 30});   // slope 1/2
+  const std::vector<cv::Point> second = drawnLine({36, 33}, {60, 45});  // 6.7 px on, in line
+  const std::vector<cv::Point> third =
+      drawnLine({60, 54}, {60, 70});  // 9 px below the end: too far, and off the direction
+  for (const auto* line : {&first, &second, &third})
+    for (const cv::Point& p : *line) edges.at<uchar>(p) = 255;
+  SeamSet seams(kSize);
+  ASSERT_TRUE(seams.addBySeed(edges, {12, 21}, 2).isOk());
+  const std::vector<cv::Point>& picked = seams.seams().back().pixels;
+  for (const auto* line : {&first, &second}) {
+    for (const cv::Point& p : *line) EXPECT_TRUE(seams.seams().back().contains(p)) << p;
+  }
+  for (const cv::Point& p : third) EXPECT_FALSE(seams.seams().back().contains(p)) << p;
+  // The bridge's pixels make the seam one 8-connected curve.
+  const std::vector<cv::Point> bridge = rasterizeLine({30, 30}, {36, 33});
+  for (const cv::Point& p : bridge) EXPECT_TRUE(seams.seams().back().contains(p)) << p;
+  EXPECT_EQ(picked.size(), first.size() + second.size() + bridge.size() - 2);
+
+  // The same from the other end: the click on the second piece takes the first too.
+  SeamSet again(kSize);
+  ASSERT_TRUE(again.addBySeed(edges, {59, 45}, 2).isOk());
+  for (const auto* line : {&first, &second}) {
+    for (const cv::Point& p : *line) EXPECT_TRUE(again.seams().back().contains(p)) << p;
+  }
+  EXPECT_EQ(again.seams().back().pixels.size(), picked.size());
+}
+
+TEST(SeamSetSeed, DoesNotBridgeSidewaysShortPiecesOrTakenPixels) {
+  cv::Mat edges = cv::Mat::zeros(kSize, CV_8UC1);
+  const std::vector<cv::Point> seam = drawnLine({10, 40}, {30, 40});
+  const std::vector<cv::Point> beside = drawnLine({33, 43}, {33, 60});  // 45 deg off the seam's direction
+  const std::vector<cv::Point> stub = drawnLine({50, 10}, {52, 10});    // too short to have a direction
+  const std::vector<cv::Point> stub_next = drawnLine({56, 10}, {70, 10});
+  for (const auto* line : {&seam, &beside, &stub, &stub_next})
+    for (const cv::Point& p : *line) edges.at<uchar>(p) = 255;
+  SeamSet seams(kSize);
+  ASSERT_TRUE(seams.addBySeed(edges, {20, 40}, 0).isOk());
+  EXPECT_EQ(seams.seams().back().pixels, seam);
+  ASSERT_TRUE(seams.addBySeed(edges, {51, 10}, 0).isOk());
+  EXPECT_EQ(seams.seams().back().pixels, stub);
+  // From the long piece's end the short one is ahead, 4 px away: bridged, as far as the
+  // other end of the short piece (which has no direction of its own; the seam ends there).
+  SeamSet from_long(kSize);
+  ASSERT_TRUE(from_long.addBySeed(edges, {65, 10}, 0).isOk());
+  std::vector<cv::Point> joined = stub_next;
+  for (const cv::Point& p : rasterizeLine({56, 10}, {52, 10})) joined.push_back(p);
+  joined.insert(joined.end(), stub.begin(), stub.end());
+  EXPECT_EQ(from_long.seams().back().pixels, sorted(joined));
+
+  // A bridge never goes through a pixel another seam has: picking the gap's pixel first as a
+  // seam of its own keeps the two pieces apart.
+  cv::Mat gapped = cv::Mat::zeros(kSize, CV_8UC1);
+  const std::vector<cv::Point> left = drawnLine({10, 60}, {30, 60});
+  const std::vector<cv::Point> right = drawnLine({34, 60}, {50, 60});
+  for (const auto* line : {&left, &right})
+    for (const cv::Point& p : *line) gapped.at<uchar>(p) = 255;
+  SeamSet blocked(kSize);
+  ASSERT_TRUE(blocked.addLine({32, 58}, {32, 62}).isOk());  // drawn seams never block
+  ASSERT_TRUE(blocked.addBySeed(gapped, {20, 60}, 0).isOk());
+  EXPECT_EQ(blocked.seams().back().pixels.size(), left.size() + right.size() + 3);
+  cv::Mat with_pixel = gapped.clone();
+  with_pixel.at<uchar>(60, 32) = 255;
+  SeamSet taken(kSize);
+  ASSERT_TRUE(taken.addBySeed(with_pixel, {32, 60}, 0).isOk());
+  ASSERT_TRUE(taken.addBySeed(with_pixel, {20, 60}, 0).isOk());
+  EXPECT_EQ(taken.seams().back().pixels, left);
+}
+
 TEST(SeamSetArea, TakesTheFreeEdgePixelsInsideTheRectangle) {
   const Scene scene;
   SeamSet seams(kSize);

@@ -122,13 +122,16 @@ struct CorrespondenceOptions {
   int max_seeds = 20;  // 2..100 (seed 000 §3 step 6)
   SeamProfile profile = SeamProfile::kAuto;
   SubpixelOptions subpixel;
-  double min_scanline_angle_deg = 30.0;    // closer to the scanline: measured along the columns
-  double min_shallow_angle_deg = 4.0;      // closer still: no measurement (interpolated)
-  int shallow_half_span = 8;               // columns on each side fitted for such a crossing
-  int fit_half_window = 12;                // measured points on each side used by the local fit
-  double max_extrapolation_px = 25;        // beyond the last measurement: dropped farther than this
-  double max_interpolation_gap_px = 200;   // between two measurements: dropped farther than this
-  double propagation_step_px = 1.5;        // offset change allowed between neighbouring edge pixels
+  double min_scanline_angle_deg = 30.0;   // closer to the scanline: measured along the columns
+  double min_shallow_angle_deg = 4.0;     // closer still: no measurement (interpolated)
+  int shallow_half_span = 8;              // columns on each side fitted for such a crossing
+  int fit_half_window = 12;               // measured points on each side used by the local fit
+  double max_extrapolation_px = 25;       // beyond the last measurement: dropped farther than this
+  double max_interpolation_gap_px = 200;  // between two measurements: dropped farther than this
+  double propagation_step_px = 1.5;       // offset change allowed between neighbouring edge pixels
+  // A free end of the seam is followed on the reference grey image for at most this many rows
+  // (or columns) where the edge image lost it (0: the seam is taken as picked).
+  int follow_ends_px = 400;
   std::optional<ViewRole> reference_role;  // empty: decided by the histogram (PSVS) or Left (stereo)
   SeamOrderOptions order;
 };
@@ -155,6 +158,7 @@ struct SeamCorrespondence {
   std::vector<cv::Point> other_pixels;               // the corresponding edge, by propagation
   int seed_count = 0;
   double seed_offset = 0.0;     // the histogram's peak (px)
+  int followed_pixels = 0;      // added to the picked seam past its free ends (follow_ends_px)
   int dropped_points = 0;       // too far from any measurement
   int out_of_range_points = 0;  // fitted offset outside the rig's depth range (not output)
   size_t pointCount() const;

@@ -29,7 +29,8 @@ inline bool rowMajorLess(const cv::Point& a, const cv::Point& b) {
 inline namespace picking {
 
 struct Seam {
-  // Edge: taken from the edge image, so the other view has a matching edge. Drawn: rasterised
+  // Edge: taken from the edge image (and a seed click's bridges across its gaps), so the other
+  // view has a matching edge. Drawn: rasterised
   // from a shape the operator drew; the other view has no edge for it.
   enum class Origin { Edge, Drawn };
 
@@ -62,6 +63,18 @@ std::vector<cv::Point> rasterizePolyline(const std::vector<cv::Point>& points);
 // circle. Throws ContractError when radius <= 0 or an angle is not finite.
 std::vector<cv::Point> rasterizeArc(cv::Point2d center, double radius, double start_deg, double end_deg);
 
+// A seed click's seam from `start` (an edge pixel): the 8-connected edge pixels reached from
+// it, and across gaps: from a free end (a pixel with one seam neighbour, the seam straight
+// for kSeedDirectionPx before it), the nearest free edge pixel ahead (within kSeedBridgePx,
+// at most kSeedBridgeConeDeg off the end's direction) is joined by a line, whose pixels join
+// the seam, and its edge is followed in turn. Pixels nonzero in `blocked` (CV_8UC1 of the
+// edges' size, or empty) are never taken. Sorted by rowMajorLess.
+inline constexpr int kSeedBridgePx = 8;
+inline constexpr double kSeedBridgeConeDeg = 35.0;
+inline constexpr int kSeedDirectionPx = 6;
+inline constexpr int kMaxSeedBridges = 200;
+std::vector<cv::Point> traceSeedSeam(const cv::Mat& edges, cv::Point start, const cv::Mat& blocked = cv::Mat());
+
 class SeamSet {
  public:
   static constexpr std::size_t kMaxUndoSteps = 200;
@@ -93,8 +106,8 @@ class SeamSet {
   // Every add makes one new seam with the next id and the first palette colour no seam uses;
   // `new_id` (optional) receives its id. Edge images must be CV_8UC1 of imageSize().
   //
-  // Flood fill along 8-connected edge pixels from the edge pixel nearest `click` (Euclidean,
-  // within `radius` px; ties: the first in row-major order). Errors: "no edge pixel within R px
+  // traceSeedSeam from the edge pixel nearest `click` (Euclidean, within `radius` px; ties:
+  // the first in row-major order), over pixels no Edge seam has taken. Errors: "no edge pixel within R px
   // of (x, y)", a click outside the image, the nearest edge pixel already in a seam.
   Status addBySeed(const cv::Mat& edges, cv::Point click, int radius, int* new_id = nullptr);
   // The free edge pixels inside the rectangle (which must lie inside the image).

@@ -74,6 +74,9 @@ struct SeamPick {
 struct PathParameters {
   int max_seeds = 20;  // 2..100
   int points = 100;    // 3..1000
+  // A step seam's free ends are followed on the grey image for at most this many px where the
+  // edge image lost them (docs/seam-to-path.md §3 step 0); 0: as picked. 0..10000.
+  int follow_ends_px = 400;
   SeamProfile profile = SeamProfile::kAuto;
   DepthRange depth;
   [[nodiscard]] Status validate() const;
