@@ -1393,41 +1393,49 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     spread(0);
     // Across the other copy's gaps (Canny breaks a step where the texture weakens it): a seam
     // row the propagation missed, within kMaxGapRows of a reached one, is seeded again with
-    // the other-view edge pixels at that row's offset (+- the propagation step).
-    const auto seam_row_count = static_cast<size_t>(seam_rows.rowCount());
-    std::vector<double> row_offset(seam_row_count);
-    auto mark_rows = [&] {
-      std::fill(row_offset.begin(), row_offset.end(), std::numeric_limits<double>::quiet_NaN());
-      for (const auto& [pixel, offset] : queue) {
-        const int index = pixel.y - seam_rows.first_row;
-        if (index >= 0 && index < static_cast<int>(seam_row_count)) row_offset[static_cast<size_t>(index)] = offset;
+    // the other-view edge pixels at that row's offset (+- the propagation step), and the
+    // propagation goes on from them. Sweeps down and up the rows until one adds nothing.
+    const auto seam_row_count = static_cast<long>(seam_rows.rowCount());
+    std::vector<double> row_offset(static_cast<size_t>(seam_row_count), std::numeric_limits<double>::quiet_NaN());
+    auto note_rows = [&](size_t from) {
+      for (size_t k = from; k < queue.size(); ++k) {
+        const long index = queue[k].first.y - seam_rows.first_row;
+        if (index >= 0 && index < seam_row_count) row_offset[static_cast<size_t>(index)] = queue[k].second;
       }
     };
-    for (mark_rows(); queue.size() < max_propagated; mark_rows()) {
-      const size_t before = queue.size();
-      for (size_t index = 0; index < seam_row_count; ++index) {
-        if (!std::isnan(row_offset[index])) continue;
-        double offset = std::numeric_limits<double>::quiet_NaN();
-        for (size_t d = 1; d <= kMaxGapRows && std::isnan(offset); ++d) {
-          if (index >= d && !std::isnan(row_offset[index - d])) offset = row_offset[index - d];
-          if (index + d < seam_row_count && !std::isnan(row_offset[index + d])) offset = row_offset[index + d];
-        }
-        if (std::isnan(offset)) continue;
-        const int y = seam_rows.first_row + static_cast<int>(index);
-        if (y < window_y0 || y > window_y1) continue;
-        const int reach = static_cast<int>(options.propagation_step_px + 1.0);
-        for (const int ref_x : seam_rows.row(y)) {
-          const int centre_x = static_cast<int>(std::lround(ref_x + offset));
-          for (int x = std::max(centre_x - reach, window_x0); x <= std::min(centre_x + reach, window_x1); ++x) {
-            const size_t at = grid_index(x, y);
-            if (grid[at] == 0 || grid[at] == reached_mark) continue;
-            grid.change(at, reached_mark);
-            queue.push_back({{x, y}, static_cast<double>(x - ref_x)});
+    note_rows(0);
+    const int reach = static_cast<int>(options.propagation_step_px + 1.0);
+    for (int sweep = 0; sweep < 4 && queue.size() < max_propagated; ++sweep) {
+      bool grew = false;
+      for (const long direction : {1L, -1L}) {
+        long last_reached = std::numeric_limits<long>::min() / 2;
+        for (long i = direction > 0 ? 0 : seam_row_count - 1; i >= 0 && i < seam_row_count; i += direction) {
+          if (!std::isnan(row_offset[static_cast<size_t>(i)])) {
+            last_reached = i;
+            continue;
           }
+          if (std::abs(i - last_reached) > static_cast<long>(kMaxGapRows)) continue;
+          const double offset = row_offset[static_cast<size_t>(last_reached)];
+          const int y = seam_rows.first_row + static_cast<int>(i);
+          if (y < window_y0 || y > window_y1) continue;
+          const size_t before = queue.size();
+          for (const int ref_x : seam_rows.row(y)) {
+            const int centre_x = static_cast<int>(std::lround(ref_x + offset));
+            for (int x = std::max(centre_x - reach, window_x0); x <= std::min(centre_x + reach, window_x1); ++x) {
+              const size_t at = grid_index(x, y);
+              if (grid[at] == 0 || grid[at] == reached_mark) continue;
+              grid.change(at, reached_mark);
+              queue.push_back({{x, y}, static_cast<double>(x - ref_x)});
+            }
+          }
+          if (queue.size() == before) continue;
+          spread(before);
+          note_rows(before);
+          grew = true;
+          if (!std::isnan(row_offset[static_cast<size_t>(i)])) last_reached = i;
         }
       }
-      if (queue.size() == before) break;
-      spread(before);
+      if (!grew) break;
     }
     candidate.covered_rows =
         static_cast<int>(std::count_if(row_offset.begin(), row_offset.end(), [](double o) { return !std::isnan(o); }));
