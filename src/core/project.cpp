@@ -405,6 +405,7 @@ Status writeProjectTo(cv::FileStorage& storage, const std::filesystem::path& fil
   storage << "path"
           << "{";
   storage << "max_seeds" << parameters.max_seeds << "points" << parameters.points;
+  storage << "follow_ends_px" << parameters.follow_ends_px;
   storage << "profile" << profileOptionName(parameters.profile);
   storage << "min_depth_mm" << parameters.depth.min_mm << "max_depth_mm" << parameters.depth.max_mm;
   storage << "click_radius" << project.click_radius;
@@ -574,6 +575,11 @@ Result<Project> readProject(const std::filesystem::path& file) {
       auto value = reader.integerIn(path["points"], "path.points", 3, 1000);
       if (!value) return value.status();
       parameters.points = *value;
+    }
+    if (!path["follow_ends_px"].empty()) {
+      auto value = reader.integerIn(path["follow_ends_px"], "path.follow_ends_px", 0, 10000);
+      if (!value) return value.status();
+      parameters.follow_ends_px = *value;
     }
     if (!path["profile"].empty()) {
       auto text = reader.text(path["profile"], "path.profile");

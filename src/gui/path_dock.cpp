@@ -40,7 +40,7 @@ PathDock::PathDock(QWidget* parent) : QWidget(parent), ui_(std::make_unique<Ui::
     if (updating_ || row < 0 || row >= static_cast<int>(rows_.size())) return;
     Q_EMIT pointSelected(rows_[static_cast<std::size_t>(row)].first, rows_[static_cast<std::size_t>(row)].second);
   });
-  for (QSpinBox* box : {ui_->maxSeeds, ui_->points})
+  for (QSpinBox* box : {ui_->maxSeeds, ui_->points, ui_->followEnds})
     connect(box, &QSpinBox::valueChanged, this, &PathDock::parametersChanged);
   for (QDoubleSpinBox* box : {ui_->minDepth, ui_->maxDepth})
     connect(box, &QDoubleSpinBox::valueChanged, this, &PathDock::parametersChanged);
@@ -53,6 +53,7 @@ PathParameters PathDock::parameters() const {
   PathParameters parameters;
   parameters.max_seeds = ui_->maxSeeds->value();
   parameters.points = ui_->points->value();
+  parameters.follow_ends_px = ui_->followEnds->value();
   parameters.profile = profileFromOptionName(ui_->profile->currentText().toStdString()).value();
   parameters.depth = {ui_->minDepth->value(), ui_->maxDepth->value()};
   return parameters;
@@ -61,6 +62,7 @@ PathParameters PathDock::parameters() const {
 void PathDock::setParameters(const PathParameters& parameters) {
   ui_->maxSeeds->setValue(parameters.max_seeds);
   ui_->points->setValue(parameters.points);
+  ui_->followEnds->setValue(parameters.follow_ends_px);
   ui_->profile->setCurrentText(QString::fromLatin1(profileOptionName(parameters.profile)));
   ui_->minDepth->setValue(parameters.depth.min_mm);
   ui_->maxDepth->setValue(parameters.depth.max_mm);

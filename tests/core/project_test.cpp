@@ -45,6 +45,7 @@ Project exampleProject(const std::filesystem::path& data) {
   project.pipeline = Pipeline(steps);
   project.parameters.max_seeds = 37;
   project.parameters.points = 55;
+  project.parameters.follow_ends_px = 250;
   project.parameters.profile = SeamProfile::kStep;
   project.parameters.depth = {150.5, 2500.25};
   project.click_radius = 6;
@@ -114,6 +115,7 @@ TEST(Project, RoundTripKeepsEveryField) {
   EXPECT_EQ(read->pipeline, written.pipeline);
   EXPECT_EQ(read->parameters.max_seeds, 37);
   EXPECT_EQ(read->parameters.points, 55);
+  EXPECT_EQ(read->parameters.follow_ends_px, 250);
   EXPECT_EQ(read->parameters.profile, SeamProfile::kStep);
   EXPECT_EQ(read->parameters.depth.min_mm, 150.5);
   EXPECT_EQ(read->parameters.depth.max_mm, 2500.25);
@@ -192,6 +194,7 @@ TEST(Project, EveryBadKeyIsNamed) {
       {"ksize: 3.", "ksize: abc", "key 'pipeline[1].ksize': must be a number"},
       {"op: otsu", "opx: otsu", "key 'pipeline[2].op': missing"},
       {"max_seeds: 37", "max_seeds: 1", "key 'path.max_seeds': must be in 2..100"},
+      {"follow_ends_px: 250", "follow_ends_px: -5", "key 'path.follow_ends_px': must be in 0..10000"},
       {"points: 55", "points: 1001", "key 'path.points': must be in 3..1000"},
       {"profile: step", "profile: wavy", "key 'path.profile'"},
       {"min_depth_mm: 1.5050000000000000e+02", "min_depth_mm: -1.", "key 'path.min_depth_mm': must be > 0"},

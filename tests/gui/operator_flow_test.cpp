@@ -111,7 +111,9 @@ TEST_F(OperatorFlow, ClicksFromSampleToSavedPathMatchTheCli) {
                               QStringLiteral("--points"),
                               QString::number(project->parameters.points),
                               QStringLiteral("--max-seeds"),
-                              QString::number(project->parameters.max_seeds)};
+                              QString::number(project->parameters.max_seeds),
+                              QStringLiteral("--follow-ends"),
+                              QString::number(project->parameters.follow_ends_px)};
   QString output;
   const auto cli_txt = seampilot::test::tempDir() / "cli_path.txt";
   ASSERT_EQ(runCli(common + QStringList{QStringLiteral("--out"), qPath(cli_txt)}, &output), 0) << output.toStdString();

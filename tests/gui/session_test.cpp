@@ -139,6 +139,7 @@ TEST_F(Session, ProjectSaveAndOpenReproducesTheSession) {
     PathParameters parameters;
     parameters.points = 40;
     parameters.max_seeds = 30;
+    parameters.follow_ends_px = 300;
     return parameters;
   }());
   ASSERT_TRUE(window->findCorrespondences());
@@ -165,6 +166,7 @@ TEST_F(Session, ProjectSaveAndOpenReproducesTheSession) {
   EXPECT_EQ(reopened->job().pipeline, window->job().pipeline);
   EXPECT_EQ(reopened->pathDock()->parameters().points, 40);
   EXPECT_EQ(reopened->pathDock()->parameters().max_seeds, 30);
+  EXPECT_EQ(reopened->pathDock()->parameters().follow_ends_px, 300);
   ASSERT_EQ(reopened->pathDock()->table()->rowCount(), window->pathDock()->table()->rowCount());
   for (int row = 0; row < window->pathDock()->table()->rowCount(); ++row) {
     for (int column = 0; column < PathDock::kColumns; ++column) {
