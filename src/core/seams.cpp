@@ -330,49 +330,46 @@ std::vector<cv::Point> traceSeedSeam(const cv::Mat& edges, cv::Point start, cons
   // Bridges: from each free end, the nearest free edge pixel ahead. Canny breaks a step seam
   // where the texture weakens it or at a sharp corner, and the operator means the whole seam.
   const double min_cosine = std::cos(kSeedBridgeConeDeg * std::numbers::pi / 180.0);
-  std::vector<cv::Point> tried;
-  for (int bridges = 0; bridges < kMaxSeedBridges;) {
-    bool bridged = false;
-    for (std::size_t i = 0; i < pixels.size() && !bridged; ++i) {
-      const cv::Point end = pixels[i];
-      if (!isFreeEnd(in_seam, end) || std::find(tried.begin(), tried.end(), end) != tried.end()) continue;
-      tried.push_back(end);
-      const auto direction = endDirection(in_seam, end);
-      if (!direction) continue;
-      cv::Point target(-1, -1);
-      int best = kSeedBridgePx * kSeedBridgePx + 1;
-      for (int y = std::max(0, end.y - kSeedBridgePx); y <= std::min(edges.rows - 1, end.y + kSeedBridgePx); ++y) {
-        for (int x = std::max(0, end.x - kSeedBridgePx); x <= std::min(edges.cols - 1, end.x + kSeedBridgePx); ++x) {
-          if (edges.at<std::uint8_t>(y, x) == 0 || blocked.at<std::uint8_t>(y, x) != 0) continue;
-          const int dx = x - end.x, dy = y - end.y, d2 = dx * dx + dy * dy;
-          // Two pixels apart is a gap, not a bridge (a touching pixel is already in the seam).
-          if (d2 >= best || d2 <= 2) continue;
-          if (dx * direction->x + dy * direction->y < min_cosine * std::sqrt(static_cast<double>(d2))) continue;
-          best = d2;
-          target = {x, y};
-        }
+  // One pass over the growing list: a bridge's pixels and the piece it reaches are appended,
+  // so their ends come up later in the same pass (a pixel that is not a free end never
+  // becomes one as the seam grows).
+  int bridges = 0;
+  for (std::size_t i = 0; i < pixels.size() && bridges < kMaxSeedBridges; ++i) {
+    const cv::Point end = pixels[i];
+    if (!isFreeEnd(in_seam, end)) continue;
+    const auto direction = endDirection(in_seam, end);
+    if (!direction) continue;
+    cv::Point target(-1, -1);
+    int best = kSeedBridgePx * kSeedBridgePx + 1;
+    for (int y = std::max(0, end.y - kSeedBridgePx); y <= std::min(edges.rows - 1, end.y + kSeedBridgePx); ++y) {
+      for (int x = std::max(0, end.x - kSeedBridgePx); x <= std::min(edges.cols - 1, end.x + kSeedBridgePx); ++x) {
+        if (edges.at<std::uint8_t>(y, x) == 0 || blocked.at<std::uint8_t>(y, x) != 0) continue;
+        const int dx = x - end.x, dy = y - end.y, d2 = dx * dx + dy * dy;
+        // Two pixels apart is a gap, not a bridge (a touching pixel is already in the seam).
+        if (d2 >= best || d2 <= 2) continue;
+        if (dx * direction->x + dy * direction->y < min_cosine * std::sqrt(static_cast<double>(d2))) continue;
+        best = d2;
+        target = {x, y};
       }
-      if (target.x < 0) continue;
-      // The bridge's pixels (not edge pixels) join the seam, so it stays one 8-connected
-      // curve; a bridge through a taken pixel is not built.
-      const std::vector<cv::Point> bridge = rasterizeLine(end, target);
-      if (std::any_of(bridge.begin() + 1, bridge.end() - 1, [&](cv::Point q) {
-            return blocked.at<std::uint8_t>(q) != 0 && in_seam.at<std::uint8_t>(q) == 0;
-          })) {
-        continue;
-      }
-      const std::size_t from = pixels.size();
-      for (auto q = bridge.begin() + 1; q != bridge.end(); ++q) {
-        if (in_seam.at<std::uint8_t>(*q) != 0) continue;
-        blocked.at<std::uint8_t>(*q) = 1;
-        in_seam.at<std::uint8_t>(*q) = 1;
-        pixels.push_back(*q);
-      }
-      floodFill(edges, pixels, from, blocked, in_seam);
-      bridged = true;
-      ++bridges;
     }
-    if (!bridged) break;
+    if (target.x < 0) continue;
+    // The bridge's pixels (not edge pixels) join the seam, so it stays one 8-connected
+    // curve; a bridge through a taken pixel is not built.
+    const std::vector<cv::Point> bridge = rasterizeLine(end, target);
+    if (std::any_of(bridge.begin() + 1, bridge.end() - 1, [&](cv::Point q) {
+          return blocked.at<std::uint8_t>(q) != 0 && in_seam.at<std::uint8_t>(q) == 0;
+        })) {
+      continue;
+    }
+    const std::size_t from = pixels.size();
+    for (auto q = bridge.begin() + 1; q != bridge.end(); ++q) {
+      if (in_seam.at<std::uint8_t>(*q) != 0) continue;
+      blocked.at<std::uint8_t>(*q) = 1;
+      in_seam.at<std::uint8_t>(*q) = 1;
+      pixels.push_back(*q);
+    }
+    floodFill(edges, pixels, from, blocked, in_seam);
+    ++bridges;
   }
   sortUnique(pixels);
   return pixels;
