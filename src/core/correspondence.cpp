@@ -15,7 +15,6 @@
 #include "sparse_rows.h"
 
 namespace seampilot {
-
 const char* viewRoleName(ViewRole role) {
   return role == ViewRole::kLeft ? "left" : "right";
 }
@@ -359,6 +358,15 @@ bool medianAtLeast(const std::vector<double>& values, double threshold) {
   return static_cast<size_t>(below) <= values.size() / 2;
 }
 
+// The local fit's longer windows (correspondSeam step 5): half-widths of the confidence
+// intervals in standard errors of the fitted offset, and the neighbours on each side whose
+// window levels are taken the median of. The texture's error is correlated along the seam,
+// which the standard error does not know: with 2 the weld scene's straight seam keeps most
+// of its error (0.29 mm RMS), with 3 a seam around a 100 mm pipe doubles its offset error
+// (0.06 -> 0.12 px); 2.5 is between (tests: LongerFitWindows..., docs/seam-to-path.md).
+constexpr double kIntervalSigmas = 2.5;
+constexpr long kLevelMedianHalfSpan = 8;
+
 // Gates at 3 robust standard deviations: 3 x 1.4826 x the median absolute deviation.
 constexpr double kMadGateFactor = 3.0 * 1.4826;
 // The gates' floors: offsets within 2 px of the median (the offset's own trend over the
@@ -384,6 +392,27 @@ ScatterShape scatterShape(size_t n, double sxx, double sxy, double syy) {
     shape.axis_x = largest - syy;
     shape.axis_y = sxy;
     const double norm = std::hypot(shape.axis_x, shape.axis_y);
+    shape.axis_x /= norm;
+    shape.axis_y /= norm;
+  } else if (syy > sxx) {
+    shape.axis_x = 0;
+    shape.axis_y = 1;
+  }
+  return shape;
+}
+
+// scatterShape for four points or more, with square roots for std::hypot (which costs
+// several times more; the longer windows' fits run three times a seam point).
+ScatterShape scatterShapeFast(double sxx, double sxy, double syy) {
+  const double half_trace = 0.5 * (sxx + syy), half_difference = 0.5 * (sxx - syy);
+  const double root = std::sqrt(half_difference * half_difference + sxy * sxy);
+  ScatterShape shape;
+  shape.planar = half_trace - root > 0.5;
+  if (shape.planar) return shape;  // the axis is only used along a line
+  if (std::abs(sxy) > 1e-12) {
+    shape.axis_x = half_trace + root - syy;
+    shape.axis_y = sxy;
+    const double norm = std::sqrt(shape.axis_x * shape.axis_x + shape.axis_y * shape.axis_y);
     shape.axis_x /= norm;
     shape.axis_y /= norm;
   } else if (syy > sxx) {
@@ -490,6 +519,114 @@ class WindowSums {
   bool planar_ = false, decided_ = false;
   double axis_x_ = 1, axis_y_ = 0;
   double inverse_[6] = {0, 0, 0, 0, 0, 0}, beta_[3] = {0, 0, 0};
+};
+
+// Running sums of a seam's measured points for least-squares fits over any run of them in
+// constant time: the local fit's longer windows (correspondSeam step 5). Positions
+// and offsets are taken relative to the first point's, which keeps the sums' cancellation
+// small; points flagged as outliers by the short window's fit are left out.
+class MomentPrefix {
+ public:
+  // Sums over points of 1, u, v, the offset and their products.
+  struct Moments {
+    double n = 0, u = 0, v = 0, uu = 0, uv = 0, vv = 0, o = 0, uo = 0, vo = 0, oo = 0;
+  };
+
+  MomentPrefix(const std::vector<double>& u, const std::vector<double>& v, const std::vector<double>& offset,
+               const std::vector<unsigned char>& inlier) {
+    if (!u.empty()) origin_ = {u.front(), v.front(), offset.front()};
+    cumulative_.resize(u.size() + 1);
+    for (size_t k = 0; k < u.size(); ++k) {
+      Moments next = cumulative_[k];
+      if (inlier[k]) {
+        const double du = u[k] - origin_[0], dv = v[k] - origin_[1], o = offset[k] - origin_[2];
+        next.n += 1;
+        next.u += du;
+        next.v += dv;
+        next.uu += du * du;
+        next.uv += du * dv;
+        next.vv += dv * dv;
+        next.o += o;
+        next.uo += du * o;
+        next.vo += dv * o;
+        next.oo += o * o;
+      }
+      cumulative_[k + 1] = next;
+    }
+  }
+
+  // Adds the points [from, to) to `sum`.
+  void addRange(long from, long to, Moments& sum) const {
+    const Moments& a = cumulative_[static_cast<size_t>(from)];
+    const Moments& b = cumulative_[static_cast<size_t>(to)];
+    sum.n += b.n - a.n;
+    sum.u += b.u - a.u;
+    sum.v += b.v - a.v;
+    sum.uu += b.uu - a.uu;
+    sum.uv += b.uv - a.uv;
+    sum.vv += b.vv - a.vv;
+    sum.o += b.o - a.o;
+    sum.uo += b.uo - a.uo;
+    sum.vo += b.vo - a.vo;
+    sum.oo += b.oo - a.oo;
+  }
+
+  // The fit of the summed points at `at` (as fitOffset's model: affine in (u, v) when they
+  // spread in 2D, along their main direction otherwise), without outlier rejection.
+  std::optional<LocalFit> fitAt(const Moments& sum, cv::Point2d at) const {
+    const double n = sum.n;
+    if (n < 4) return std::nullopt;
+    const double a = at.x - origin_[0], b = at.y - origin_[1];
+    // Sums of the positions relative to `at`.
+    const double su = sum.u - n * a, sv = sum.v - n * b;
+    const double suu = sum.uu - 2 * a * sum.u + n * a * a;
+    const double suv = sum.uv - a * sum.v - b * sum.u + n * a * b;
+    const double svv = sum.vv - 2 * b * sum.v + n * b * b;
+    const double suo = sum.uo - a * sum.o, svo = sum.vo - b * sum.o;
+    const double mean_u = su / n, mean_v = sv / n;
+    const ScatterShape shape =
+        scatterShapeFast(suu / n - mean_u * mean_u, suv / n - mean_u * mean_v, svv / n - mean_v * mean_v);
+    double normal[6], rhs[3];
+    normal[0] = n;
+    rhs[0] = sum.o;
+    if (shape.planar) {
+      normal[1] = su;
+      normal[2] = sv;
+      normal[3] = suu;
+      normal[4] = suv;
+      normal[5] = svv;
+      rhs[1] = suo;
+      rhs[2] = svo;
+    } else {
+      const double x = shape.axis_x, y = shape.axis_y;
+      normal[1] = x * su + y * sv;
+      normal[2] = 0;
+      normal[3] = x * x * suu + 2 * x * y * suv + y * y * svv;
+      normal[4] = 0;
+      normal[5] = 1.0;  // unused parameter
+      rhs[1] = x * suo + y * svo;
+      rhs[2] = 0;
+    }
+    double inverse[6];
+    if (!invertSymmetric3(normal, inverse)) return std::nullopt;
+    const double beta[3] = {inverse[0] * rhs[0] + inverse[1] * rhs[1] + inverse[2] * rhs[2],
+                            inverse[1] * rhs[0] + inverse[3] * rhs[1] + inverse[4] * rhs[2],
+                            inverse[2] * rhs[0] + inverse[4] * rhs[1] + inverse[5] * rhs[2]};
+    // At the least-squares solution the residuals' sum of squares is oo - beta . rhs.
+    const double ssr = std::max(0.0, sum.oo - (beta[0] * rhs[0] + beta[1] * rhs[1] + beta[2] * rhs[2]));
+    const double dof = std::max(1.0, n - (shape.planar ? 3 : 2));
+    LocalFit fit;
+    fit.offset = beta[0] + origin_[2];
+    fit.rms = std::sqrt(ssr / n);
+    fit.sigma = std::sqrt(std::max(ssr / dof, 1e-4) * std::max(inverse[0], 0.0));
+    fit.ok = std::isfinite(fit.offset);
+    if (!fit.ok) return std::nullopt;
+    return fit;
+  }
+
+ private:
+  std::array<double, 3> origin_{0, 0, 0};
+  std::vector<Moments> cumulative_;
 };
 
 LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<double>& offsets, cv::Point2d at,
@@ -1182,6 +1319,10 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
   if (options.max_seeds < 2 || options.max_seeds > 100) {
     return Status::error(detail::concat("max seeds = ", options.max_seeds, ": must be in 2..100"));
   }
+  if (options.fit_half_window < 1 || options.fit_max_half_window < options.fit_half_window) {
+    return Status::error(detail::concat("local fit half windows ", options.fit_half_window, "..",
+                                        options.fit_max_half_window, ": need 1 <= shortest <= longest"));
+  }
   if (picked_pixels.empty()) return Status::error("the seam has no pixels");
   for (const cv::Mat* image :
        {&images.reference_grey, &images.other_grey, &images.reference_edges, &images.other_edges}) {
@@ -1855,21 +1996,147 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         if (!fit.ok) return std::nullopt;
         return fit;
       };
+      // The short window's fit at every seam point, then the outliers it leaves: a
+      // measurement farther from its own short fit than the seam's robust spread of those
+      // residuals (3 MADs, never below kMinResidualGatePx). The longer windows leave them out.
+      std::vector<std::optional<LocalFit>> short_fits(n);
+      std::vector<long> nearest_of(n, 0);
+      std::vector<unsigned char> used_all_of(n, 0);
       for (size_t i = 0; i < n; ++i) {
+        if (!reference[k][i].on_seam) continue;
+        bool used_all = primary_index.size() == all_index.size();
+        short_fits[i] = fitFrom(i, primary_columns, nearest_of[i], options.fit_half_window);
+        if (!short_fits[i] && !used_all) {
+          short_fits[i] = fitFrom(i, all_columns, nearest_of[i], options.fit_half_window);
+          used_all = true;
+        }
+        used_all_of[i] = used_all ? 1 : 0;
+      }
+      auto prefixOf = [&](const MeasuredColumns& columns) {
+        std::vector<double> residuals;
+        residuals.reserve(columns.index.size());
+        for (size_t q = 0; q < columns.index.size(); ++q) {
+          const auto& fit = short_fits[columns.index[q]];
+          residuals.push_back(fit ? std::abs(columns.offset[q] - fit->offset)
+                                  : std::numeric_limits<double>::infinity());
+        }
+        std::vector<double> work = residuals;
+        const double gate = work.empty() ? 0.0 : std::max(kMinResidualGatePx, kMadGateFactor * medianOf(work));
+        std::vector<unsigned char> inlier(residuals.size());
+        for (size_t q = 0; q < residuals.size(); ++q) inlier[q] = residuals[q] <= gate ? 1 : 0;
+        return MomentPrefix(columns.u, columns.v, columns.offset, inlier);
+      };
+      const MomentPrefix primary_prefix = prefixOf(primary_columns);
+      const MomentPrefix all_prefix = prefixOf(all_columns);
+      // The fit at point i over the measured points of `columns` within half_window of it
+      // along the seam (as fitFrom's window), in constant time.
+      auto longFitFrom = [&](size_t i, const MeasuredColumns& columns, const MomentPrefix& prefix,
+                             long half_window) -> std::optional<LocalFit> {
+        const std::vector<size_t>& index = columns.index;
+        const long m = static_cast<long>(index.size());
+        if (m == 0) return std::nullopt;
+        const long start = std::lower_bound(index.begin(), index.end(), i) - index.begin();
+        const long reach = std::min<long>(half_window, m);
+        MomentPrefix::Moments sum;
+        if (polyline.closed && 2 * reach >= m) {
+          prefix.addRange(0, m, sum);
+        } else {
+          const long lo = polyline.closed ? start - reach : std::max(0L, start - reach);
+          const long hi = polyline.closed ? start + reach : std::min(m, start + reach);
+          if (lo < 0) {
+            prefix.addRange(lo + m, m, sum);
+            prefix.addRange(0, hi, sum);
+          } else if (hi > m) {
+            prefix.addRange(lo, m, sum);
+            prefix.addRange(0, hi - m, sum);
+          } else {
+            prefix.addRange(lo, hi, sum);
+          }
+        }
+        return prefix.fitAt(sum, points[i].reference);
+      };
+      // The window then grows (doubling, up to fit_max_half_window) while the fits'
+      // confidence intervals (offset +- kIntervalSigmas sigma) still share a point: the rule
+      // of the intersection of confidence intervals (Katkovnik). A longer window averages
+      // out more of the texture's error where the offset stays affine (a plane, a straight
+      // seam); where it does not, or where the fit would extrapolate, its interval leaves the
+      // shorter ones' and the window stops growing. The level reached (0: the short window)
+      // is then the median of the levels of the neighbours within kLevelMedianHalfSpan
+      // along the seam, so that the fit does not switch windows from one point to the next.
+      auto columnsFor = [&](size_t i) -> std::pair<const MeasuredColumns*, const MomentPrefix*> {
+        if (used_all_of[i] && !all_columns.index.empty()) return {&all_columns, &all_prefix};
+        return {&primary_columns, &primary_prefix};  // all_columns is empty when every one is primary
+      };
+      // Levels 1.. are the longer windows; their fits are kept for the median's choice.
+      int level_count = 1;
+      for (long w = 2L * options.fit_half_window; w <= options.fit_max_half_window; w *= 2) ++level_count;
+      std::vector<int> levels(n, -1);  // -1: no short fit
+      std::vector<LocalFit> level_fits(n * static_cast<size_t>(level_count));
+      for (size_t i = 0; i < n; ++i) {
+        if (!short_fits[i]) continue;
+        const auto [columns, prefix] = columnsFor(i);
+        double low = short_fits[i]->offset - kIntervalSigmas * short_fits[i]->sigma;
+        double high = short_fits[i]->offset + kIntervalSigmas * short_fits[i]->sigma;
+        levels[i] = 0;
+        for (int level = 1; level < level_count; ++level) {
+          const std::optional<LocalFit> wider =
+              longFitFrom(i, *columns, *prefix, static_cast<long>(options.fit_half_window) << level);
+          if (!wider) break;
+          low = std::max(low, wider->offset - kIntervalSigmas * wider->sigma);
+          high = std::min(high, wider->offset + kIntervalSigmas * wider->sigma);
+          if (low > high) break;
+          levels[i] = level;
+          level_fits[i * static_cast<size_t>(level_count) + static_cast<size_t>(level)] = *wider;
+        }
+      }
+      // The median level over the neighbours, by counting (a handful of levels): a sliding
+      // histogram along the seam.
+      std::vector<int> level_histogram(static_cast<size_t>(level_count), 0);
+      const long count = static_cast<long>(n);
+      auto levelAt = [&](long j) {
+        if (polyline.closed) j = ((j % count) + count) % count;
+        return j >= 0 && j < count ? levels[static_cast<size_t>(j)] : -1;
+      };
+      auto countLevel = [&](long j, int change) {
+        if (const int level = levelAt(j); level >= 0) level_histogram[static_cast<size_t>(level)] += change;
+      };
+      // A closed seam shorter than the median's span counts each point once.
+      const long span = polyline.closed ? std::min(kLevelMedianHalfSpan, (count - 1) / 2) : kLevelMedianHalfSpan;
+      for (long step = -span; step <= span; ++step) countLevel(step, +1);
+      auto medianLevel = [&]() {
+        int total = 0;
+        for (int h : level_histogram) total += h;
+        int below = 0;
+        for (int level = 0; level < level_count; ++level) {
+          below += level_histogram[static_cast<size_t>(level)];
+          if (2 * below > total) return level;
+        }
+        return 0;
+      };
+      for (size_t i = 0; i < n; ++i) {
+        if (i > 0) {  // slide the median's window by one point
+          countLevel(static_cast<long>(i) - 1 - span, -1);
+          countLevel(static_cast<long>(i) + span, +1);
+        }
         if (!reference[k][i].on_seam) {  // never output: counted with the dropped points
           ++result.dropped_points;
           continue;
         }
-        long nearest = 0;
-        bool used_all = primary_index.size() == all_index.size();
-        auto maybe_fit = fitFrom(i, primary_columns, nearest, options.fit_half_window);
-        if (!maybe_fit && !used_all) {
-          maybe_fit = fitFrom(i, all_columns, nearest, options.fit_half_window);
-          used_all = true;
-        }
-        if (!maybe_fit) {
+        const long nearest = nearest_of[i];
+        const bool used_all = used_all_of[i] != 0;
+        if (!short_fits[i]) {
           ++result.dropped_points;
           continue;
+        }
+        std::optional<LocalFit> maybe_fit = short_fits[i];
+        if (const int level = medianLevel(); level > 0) {
+          if (level <= levels[i]) {
+            maybe_fit = level_fits[i * static_cast<size_t>(level_count) + static_cast<size_t>(level)];
+          } else {
+            const auto [columns, prefix] = columnsFor(i);
+            const auto wider = longFitFrom(i, *columns, *prefix, static_cast<long>(options.fit_half_window) << level);
+            if (wider) maybe_fit = wider;
+          }
         }
         const LocalFit& fit = *maybe_fit;
         const bool measured_here = measured[i] && (used_all || !shallow[i]);

@@ -167,14 +167,17 @@ TEST_F(PathCli, PsvsPathInOrderEquallySpacedEndToEnd) {
   }
   // What holds today; the full targets for every seam (order, equal spacing within 10 %,
   // 0.3 mm RMS, 1 mm max) are in DISABLED_PsvsPathMeetsTargetsOnAllSeams (issue 3 open: the
-  // straight seam is at 0.38 mm RMS on this sample; the zig-zag's spacing is 22 % off where
-  // one sample of row 297 sits 1.1 px beside the line, unmatched, and lengthens the 3D
-  // arc). The arc meets them since its reference crossings that bulge 1-1.5 px off the line
-  // over rows 296-299 (a dark patch of texture touching it) are no longer matched: 0.438 /
-  // 2.348 mm and out of order before.
+  // zig-zag's spacing is 28 % off where one sample of row 297 sits 1.1 px beside the line,
+  // unmatched, and lengthens the 3D arc). The straight seam meets them since the local fit's
+  // window grows where longer fits agree (0.382 / 0.697 mm before: the other copy's texture
+  // biases each row by up to 0.4 px, correlated over 5-25 rows). The arc meets them since
+  // its reference crossings that bulge 1-1.5 px off the line over rows 296-299 (a dark
+  // patch of texture touching it) are no longer matched: 0.438 / 2.348 mm and out of order
+  // before.
   EXPECT_TRUE(checks[0].ordered);
   EXPECT_TRUE(checks[1].ordered);
   EXPECT_LE(checks[0].worst_spacing_error, 0.1);
+  EXPECT_LE(checks[0].rms, 0.3);
   EXPECT_LE(checks[0].max, 1.0);
   EXPECT_LE(checks[1].rms, 0.3);
   EXPECT_LE(checks[1].max, 1.0);

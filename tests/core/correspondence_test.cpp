@@ -363,9 +363,11 @@ TEST(Correspondence, StereoSeamNearTheScanlinesIsMeasuredAlongTheColumnsOrRefuse
 // Bar and stem are one edge: a click on either gives both branches, measured against both
 // seams. The bar runs 8 deg from the scanlines: in a PSVS complex image it is measured along
 // the columns where no steep measurement reaches (docs/seam-to-path.md), and both seams
-// are covered (the accuracy is in DISABLED_PsvsKnownGaps).
+// are covered. It meets the targets since the local fit's window grows where longer fits
+// agree (0.352 / 1.231 mm before).
 TEST(Correspondence, PsvsTJunctionCoversBarAndStem) {
   const auto tjunction = runPsvs({SeamShape::kTJunction, SeamStyle::kDarkLine}, false);
+  expectTargets(errorsOf(tjunction), "psvs line tjunction");
   SynthesisOptions options;
   options.rig = SynthRig::kPsvs;
   options.scene.shape = SeamShape::kTJunction;
@@ -380,6 +382,92 @@ TEST(Correspondence, PsvsTJunctionCoversBarAndStem) {
   }
 }
 
+// A rectified pair with one dark line 3 px wide in each view: in the reference view at
+// u = 250 + 0.05 (v - 250), in the other at that plus `offset(v)`, over rows 40..460, each
+// view on its own smooth random texture (RMS 15 grey levels, as a PSVS copy lies on the
+// other copy's texture). Returns the RMS of the fitted offset against offset(v), px.
+double fittedOffsetError(const std::function<double(double)>& offset, const CorrespondenceOptions& options) {
+  const cv::Size size(500, 500);
+  auto centre = [](double v) { return 250 + 0.05 * (v - 250); };
+  auto render = [&](int seed, const std::function<double(double)>& line_centre, cv::Mat1b& edges) {
+    cv::Mat1f texture(size);
+    cv::RNG rng(static_cast<uint64_t>(seed));
+    rng.fill(texture, cv::RNG::NORMAL, 0, 1);
+    cv::GaussianBlur(texture, texture, {0, 0}, 2.0);
+    cv::Scalar mean, deviation;
+    cv::meanStdDev(texture, mean, deviation);
+    cv::Mat1f grey = 150 + (texture - mean[0]) * (15 / deviation[0]);
+    edges = cv::Mat1b::zeros(size);
+    for (int v = 40; v <= 460; ++v) {
+      const double c = line_centre(v);
+      for (int u = static_cast<int>(c) - 4; u <= static_cast<int>(c) + 4; ++u) {
+        // Share of pixel [u - 0.5, u + 0.5] inside the line [c - 1.5, c + 1.5].
+        const double covered = std::max(0.0, std::min(u + 0.5, c + 1.5) - std::max(u - 0.5, c - 1.5));
+        grey(v, u) -= static_cast<float>(110 * covered);
+      }
+      edges(v, static_cast<int>(std::lround(c))) = 255;
+    }
+    return grey;
+  };
+  cv::Mat1b reference_edges, other_edges;
+  const cv::Mat1f reference_grey = render(1, centre, reference_edges);
+  const cv::Mat1f other_grey = render(
+      2, [&](double v) { return centre(v) + offset(v); }, other_edges);
+  std::vector<cv::Point> seam;
+  for (int v = 40; v <= 460; ++v) seam.emplace_back(static_cast<int>(std::lround(centre(v))), v);
+  StereoRectification rectification;
+  rectification.P1 = (cv::Mat_<double>(3, 4) << 1000, 0, 250, 0, 0, 1000, 250, 0, 0, 0, 1, 0);
+  rectification.P2 = (cv::Mat_<double>(3, 4) << 1000, 0, 250, -80000, 0, 1000, 250, 0, 0, 0, 1, 0);
+  rectification.R1 = cv::Mat::eye(3, 3, CV_64F);
+  const RectifiedStereoGeometry geometry(rectification);
+  const auto result =
+      correspondSeam({reference_grey, other_grey, reference_edges, other_edges}, seam, geometry, options);
+  if (!result) {
+    ADD_FAILURE() << result.message();
+    return 1e9;
+  }
+  double sum_squared = 0;
+  size_t count = 0;
+  for (const auto& polyline : result->polylines) {
+    for (const auto& point : polyline) {
+      const double error = point.offset - offset(point.reference.y);
+      sum_squared += error * error;
+      ++count;
+    }
+  }
+  EXPECT_GT(count, 400u);
+  return std::sqrt(sum_squared / static_cast<double>(count));
+}
+
+// The local fit's window grows while the longer fits agree with the shorter ones: on a
+// planar seam (an affine offset) the texture's error averages out over more points. On a
+// curved one (the offset's second derivative 1.6e-3 px per row^2: a seam around a 100 mm
+// pipe at 400 mm) the growth stops long before the longest window's 2 px of bias, but not
+// before some of it shows: 0.093 px against the short window's 0.060 (with intervals of
+// 2 sigma 0.071, but then the weld scene's straight seam keeps its 0.29 mm; with 3 sigma
+// 0.121). The bound is the accuracy budget: 0.1 px is 0.2 mm of depth at 400 mm.
+TEST(Correspondence, LongerFitWindowsAverageTheTextureButNotACurvedOffset) {
+  CorrespondenceOptions short_only;
+  short_only.fit_max_half_window = short_only.fit_half_window;
+  CorrespondenceOptions long_only;
+  long_only.fit_half_window = long_only.fit_max_half_window;
+
+  const auto planar = [](double v) { return -80 + 0.01 * (v - 250); };
+  const double planar_short = fittedOffsetError(planar, short_only);
+  const double planar_grown = fittedOffsetError(planar, {});
+  std::printf("planar seam: offset RMS %.4f px with the short window, %.4f px grown\n", planar_short, planar_grown);
+  EXPECT_LT(planar_grown, 0.7 * planar_short);
+
+  const auto curved = [](double v) { return -80 + 8e-4 * (v - 250) * (v - 250); };
+  const double curved_short = fittedOffsetError(curved, short_only);
+  const double curved_grown = fittedOffsetError(curved, {});
+  const double curved_long = fittedOffsetError(curved, long_only);
+  std::printf("curved seam: offset RMS %.4f px short, %.4f px grown, %.4f px with the longest window only\n",
+              curved_short, curved_grown, curved_long);
+  EXPECT_GT(curved_long, 0.5);  // the bias the growth must avoid
+  EXPECT_LT(curved_grown, 0.1);
+}
+
 // Cases that do not yet meet the targets (issue 3 stays open for them; the numbers are in
 // docs/performance.md). Run with --gtest_also_run_disabled_tests.
 TEST(Correspondence, DISABLED_StereoKnownGaps) {
@@ -388,7 +476,6 @@ TEST(Correspondence, DISABLED_StereoKnownGaps) {
 
 TEST(Correspondence, DISABLED_PsvsKnownGaps) {
   expectTargets(errorsOf(runPsvs({SeamShape::kSquare, SeamStyle::kDarkLine}, false)), "psvs line square");
-  expectTargets(errorsOf(runPsvs({SeamShape::kTJunction, SeamStyle::kDarkLine}, false)), "psvs line tjunction");
   expectTargets(errorsOf(runPsvs({SeamShape::kStraight, SeamStyle::kStepEdge}, false)), "psvs step straight");
 }
 

@@ -17,7 +17,10 @@
 //     surface, robust to outliers): this smooths the measurement and fills the points
 //     where the seam runs nearly along the scanline and has no unique match (those are
 //     flagged `interpolated`); points too far from any measurement are dropped, never
-//     guessed.
+//     guessed. The window starts at fit_half_window measurements on each side and doubles
+//     up to fit_max_half_window while the longer fit agrees with the shorter ones within
+//     their confidence intervals (the texture's error averages out along a planar seam;
+//     a curved offset or an extrapolation stops the growth).
 #pragma once
 
 #include <Eigen/Core>
@@ -125,7 +128,8 @@ struct CorrespondenceOptions {
   double min_scanline_angle_deg = 30.0;   // closer to the scanline: measured along the columns
   double min_shallow_angle_deg = 4.0;     // closer still: no measurement (interpolated)
   int shallow_half_span = 8;              // columns on each side fitted for such a crossing
-  int fit_half_window = 12;               // measured points on each side used by the local fit
+  int fit_half_window = 12;               // measured points on each side used by the local fit, at least
+  int fit_max_half_window = 96;           // ... and at most, where longer fits agree (step 5)
   double max_extrapolation_px = 25;       // beyond the last measurement: dropped farther than this
   double max_interpolation_gap_px = 200;  // between two measurements: dropped farther than this
   double propagation_step_px = 1.5;       // offset change allowed between neighbouring edge pixels
