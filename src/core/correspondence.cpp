@@ -366,6 +366,15 @@ bool medianAtLeast(const std::vector<double>& values, double threshold) {
 // (0.06 -> 0.12 px); 2.5 is between (tests: LongerFitWindows..., docs/seam-to-path.md).
 constexpr double kIntervalSigmas = 2.5;
 constexpr long kLevelMedianHalfSpan = 8;
+// An unmatched steep sample takes the position between its matched neighbours (at most
+// this many samples away on each side) when its crossing lies farther than
+// kMaxUnmatchedShiftPx across the seam from it and its edge pixel within
+// kMaxUnmatchedPixelShiftPx. The texture moves matched crossings by up to 0.45 px; the line
+// between the neighbours cuts a polyline's corner by up to 0.7 px (measured: PSVS dark
+// polyline, 0.55 and 0.68 px at its two corners, against 0.95 px at the weld zig-zag's row 297).
+constexpr long kMaxUnmatchedNeighbourSteps = 3;
+constexpr double kMaxUnmatchedShiftPx = 0.8;
+constexpr double kMaxUnmatchedPixelShiftPx = 1.0;
 
 // Gates at 3 robust standard deviations: 3 x 1.4826 x the median absolute deviation.
 constexpr double kMadGateFactor = 3.0 * 1.4826;
@@ -2153,6 +2162,39 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
           const cv::Point pixel = polyline.pixels[i];
           if (std::abs((point.reference.x - pixel.x) * reference[k][i].normal.x) > kMaxStepShiftPx) {
             point.reference = cv::Point2d(pixel);
+          }
+        }
+        // An unmatched steep sample between two matched ones a few samples away: its crossing
+        // is confirmed by nothing, theirs by the other view. Far across the seam from the line
+        // between them while its edge pixel is near it (the texture pulled the crossing: the
+        // weld scene's zig-zag at row 297, 1.2 px along the row beside its neighbours,
+        // lengthened the 3D path there by a 28 % step) it takes that line's position.
+        if (!measured[i] && reference[k][i].steep) {
+          const long count_i = static_cast<long>(n);
+          auto measuredNeighbour = [&](long direction) -> long {
+            for (long step = 1; step <= kMaxUnmatchedNeighbourSteps; ++step) {
+              long j = static_cast<long>(i) + direction * step;
+              if (polyline.closed) j = ((j % count_i) + count_i) % count_i;
+              if (j < 0 || j >= count_i) return -1;
+              if (measured[static_cast<size_t>(j)] && reference[k][static_cast<size_t>(j)].steep) return step;
+            }
+            return -1;
+          };
+          const long before = measuredNeighbour(-1), after = measuredNeighbour(+1);
+          if (before > 0 && after > 0) {
+            auto at = [&](long j) {
+              if (polyline.closed) j = ((j % count_i) + count_i) % count_i;
+              return points[static_cast<size_t>(j)].reference;
+            };
+            const cv::Point2d a = at(static_cast<long>(i) - before), b = at(static_cast<long>(i) + after);
+            const double t = static_cast<double>(before) / static_cast<double>(before + after);
+            const cv::Point2d between = a + t * (b - a);
+            const cv::Point2d normal = reference[k][i].normal;
+            const cv::Point2d pixel(polyline.pixels[i]);
+            if (std::abs((point.reference - between).dot(normal)) > kMaxUnmatchedShiftPx &&
+                std::abs((pixel - between).dot(normal)) <= kMaxUnmatchedPixelShiftPx) {
+              point.reference = between;
+            }
           }
         }
         point.offset = fit.offset;

@@ -165,36 +165,19 @@ TEST_F(PathCli, PsvsPathInOrderEquallySpacedEndToEnd) {
     EXPECT_LE(c.uncovered_start_mm, 2.0) << "seam " << s + 1;
     EXPECT_LE(c.uncovered_end_mm, 2.0) << "seam " << s + 1;
   }
-  // What holds today; the full targets for every seam (order, equal spacing within 10 %,
-  // 0.3 mm RMS, 1 mm max) are in DISABLED_PsvsPathMeetsTargetsOnAllSeams (issue 3 open: the
-  // zig-zag's spacing is 28 % off where one sample of row 297 sits 1.1 px beside the line,
-  // unmatched, and lengthens the 3D arc). The straight seam meets them since the local fit's
-  // window grows where longer fits agree (0.382 / 0.697 mm before: the other copy's texture
-  // biases each row by up to 0.4 px, correlated over 5-25 rows). The arc meets them since
-  // its reference crossings that bulge 1-1.5 px off the line over rows 296-299 (a dark
-  // patch of texture touching it) are no longer matched: 0.438 / 2.348 mm and out of order
-  // before.
-  EXPECT_TRUE(checks[0].ordered);
-  EXPECT_TRUE(checks[1].ordered);
-  EXPECT_LE(checks[0].worst_spacing_error, 0.1);
-  EXPECT_LE(checks[0].rms, 0.3);
-  EXPECT_LE(checks[0].max, 1.0);
-  EXPECT_LE(checks[1].rms, 0.3);
-  EXPECT_LE(checks[1].max, 1.0);
-  EXPECT_TRUE(checks[2].ordered);
-  EXPECT_LE(checks[2].worst_spacing_error, 0.1);
-  EXPECT_LE(checks[2].rms, 0.3);
-  EXPECT_LE(checks[2].max, 1.0);
-}
-
-TEST_F(PathCli, DISABLED_PsvsPathMeetsTargetsOnAllSeams) {
-  const auto out = test::tempDir() / "path.txt";
-  ASSERT_EQ(cli(baseArgs(out)).code, 0);
-  for (const auto& c : checkPath(readTextPath(out), truth_, 50)) {
-    EXPECT_TRUE(c.ordered);
-    EXPECT_LE(c.worst_spacing_error, 0.1);
-    EXPECT_LE(c.rms, 0.3);
-    EXPECT_LE(c.max, 1.0);
+  // The issue's targets on every seam: in order, equally spaced within 10 %, 0.3 mm RMS and
+  // 1 mm max. The straight seam meets them since the local fit's window grows where longer
+  // fits agree (0.382 / 0.697 mm before: the other copy's texture biases each row by up to
+  // 0.4 px, correlated over 5-25 rows). The zig-zag since an unmatched crossing 1.2 px
+  // beside its matched neighbours (row 297, pulled by the texture) takes their line's
+  // position (spacing 28 % off before). The arc since its reference crossings that bulge
+  // 1-1.5 px off the line over rows 296-299 (a dark patch of texture touching it) are no
+  // longer matched: 0.438 / 2.348 mm and out of order before.
+  for (size_t s = 0; s < checks.size(); ++s) {
+    EXPECT_TRUE(checks[s].ordered) << "seam " << s + 1;
+    EXPECT_LE(checks[s].worst_spacing_error, 0.1) << "seam " << s + 1;
+    EXPECT_LE(checks[s].rms, 0.3) << "seam " << s + 1;
+    EXPECT_LE(checks[s].max, 1.0) << "seam " << s + 1;
   }
 }
 

@@ -468,6 +468,51 @@ TEST(Correspondence, LongerFitWindowsAverageTheTextureButNotACurvedOffset) {
   EXPECT_LT(curved_grown, 0.1);
 }
 
+// An unmatched crossing far beside its matched neighbours (here one row of the reference
+// line drawn 1.5 px to the side, and the other view's edge missing on that row, so nothing
+// confirms it) takes the position between them; its edge pixel agrees with them.
+TEST(Correspondence, UnmatchedCrossingBesideItsNeighboursTakesTheirLine) {
+  const cv::Size size(400, 300);
+  auto render = [&](double base, double shifted_row_offset, cv::Mat1b& edges) {
+    cv::Mat1f grey(size, 150.0f);
+    edges = cv::Mat1b::zeros(size);
+    for (int v = 50; v <= 250; ++v) {
+      const double c = base + 0.1 * (v - 50);
+      const double drawn = c + (v == 150 ? shifted_row_offset : 0.0);
+      for (int u = static_cast<int>(drawn) - 4; u <= static_cast<int>(drawn) + 4; ++u) {
+        const double covered = std::max(0.0, std::min(u + 0.5, drawn + 1.5) - std::max(u - 0.5, drawn - 1.5));
+        grey(v, u) -= static_cast<float>(110 * covered);
+      }
+      edges(v, static_cast<int>(std::lround(c))) = 255;
+    }
+    return grey;
+  };
+  cv::Mat1b reference_edges, other_edges;
+  const cv::Mat1f reference_grey = render(250, 1.5, reference_edges);
+  const cv::Mat1f other_grey = render(170, 0.0, other_edges);
+  other_edges.row(150).setTo(0);
+  std::vector<cv::Point> seam;
+  for (int v = 50; v <= 250; ++v) seam.emplace_back(static_cast<int>(std::lround(250 + 0.1 * (v - 50))), v);
+  StereoRectification rectification;
+  rectification.P1 = (cv::Mat_<double>(3, 4) << 1000, 0, 200, 0, 0, 1000, 150, 0, 0, 0, 1, 0);
+  rectification.P2 = (cv::Mat_<double>(3, 4) << 1000, 0, 200, -80000, 0, 1000, 150, 0, 0, 0, 1, 0);
+  rectification.R1 = cv::Mat::eye(3, 3, CV_64F);
+  const RectifiedStereoGeometry geometry(rectification);
+  const auto result = correspondSeam({reference_grey, other_grey, reference_edges, other_edges}, seam, geometry);
+  ASSERT_TRUE(result) << result.message();
+  bool found = false;
+  for (const auto& polyline : result->polylines) {
+    for (const auto& point : polyline) {
+      if (std::lround(point.reference.y) != 150) continue;
+      found = true;
+      EXPECT_TRUE(point.interpolated);
+      EXPECT_NEAR(point.reference.x, 260.0, 0.1);  // on the line, not 1.5 px beside it
+      EXPECT_NEAR(point.offset, -80.0, 0.05);
+    }
+  }
+  EXPECT_TRUE(found);
+}
+
 // Cases that do not yet meet the targets (issue 3 stays open for them; the numbers are in
 // docs/performance.md). Run with --gtest_also_run_disabled_tests.
 TEST(Correspondence, DISABLED_StereoKnownGaps) {
