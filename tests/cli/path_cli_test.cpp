@@ -10,6 +10,7 @@
 #include <fstream>
 #include <numeric>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 
 #include "cli_runner.h"
@@ -454,6 +455,59 @@ TEST(PathCliUsage, HelpDocumentsEveryOption) {
         "--follow-ends", "--points", "--handeye", "--flange", "--out", "--format", "--overlay", "--plot3d"}) {
     EXPECT_THAT(run.out, HasSubstr(option));
   }
+}
+
+// --follow-ends reaches the correspondence: the pipeline erases the edges of the last fifth
+// of a step seam's clicked copy (a subtract step, as a weak end would lose them); with the
+// default 400 px the matched pixels cover that end again on the grey image, with 0 (the
+// seam as picked) they stop where the edges do.
+TEST(PathCliFollowEnds, StepSeamEndsAreFollowedOnlyWhenAsked) {
+  const auto scene = test::tempDir() / "step";
+  ASSERT_EQ(cli({"synth", "--rig", "psvs", "--shape", "polyline", "--style", "step", "--out", scene.string()}).code, 0);
+  auto truth = readGroundTruth(scene / "ground_truth.yml");
+  auto rig = readPsvsRig(scene / "psvs.yml");
+  ASSERT_TRUE(truth && rig);
+  const PsvsModel model(*rig);
+  const auto& seam = truth->seams.at(0);
+  const auto pixels = model.project(seam.points[seam.points.size() / 2]);
+  const std::string click = std::to_string(static_cast<int>(std::lround(pixels->right.x()))) + "," +
+                            std::to_string(static_cast<int>(std::lround(pixels->right.y())));
+  const cv::Mat complex = cv::imread((scene / "complex.png").string(), cv::IMREAD_GRAYSCALE);
+  cv::Mat1b mask = cv::Mat1b::zeros(complex.size());
+  std::vector<cv::Point> erased;
+  for (size_t k = seam.points.size() * 4 / 5; k < seam.points.size(); ++k) {
+    const auto p = model.project(seam.points[k]);
+    if (p)
+      erased.emplace_back(static_cast<int>(std::lround(p->right.x())), static_cast<int>(std::lround(p->right.y())));
+  }
+  cv::polylines(mask, erased, false, 255, 7);
+  const auto mask_file = test::tempDir() / "end_mask.png";
+  ASSERT_TRUE(cv::imwrite(mask_file.string(), mask));
+  const auto pipeline = test::tempDir() / "step_pipeline.yml";
+  {
+    std::ofstream out(pipeline);
+    out << "steps:\n  - { op: gaussian, ksize: 9, sigma: 2 }\n  - { op: canny, low: 30, high: 60 }\n"
+        << "  - { op: subtract, image: " << mask_file.string() << ", absolute: 0 }\n";
+  }
+  auto matchedPixels = [&](const std::string& follow_ends) {
+    const auto matches = test::tempDir() / ("matches_" + follow_ends + ".txt");
+    const CliRun run =
+        cli({"path", "--rig", (scene / "psvs.yml").string(), "--complex", (scene / "complex.png").string(),
+             "--pipeline", pipeline.string(), "--seam", click, "--follow-ends", follow_ends, "--out",
+             (test::tempDir() / "path.txt").string(), "--correspondence", matches.string()});
+    EXPECT_EQ(run.code, 0) << run.err;
+    std::ifstream in(matches);
+    std::string line;
+    size_t count = 0;
+    while (std::getline(in, line)) count += !line.empty() && line[0] != '#' ? 1 : 0;
+    return count;
+  };
+  const size_t as_picked = matchedPixels("0"), followed = matchedPixels("400");
+  std::printf(
+      "step polyline through the CLI, last fifth erased: %zu matched pixels as picked, %zu with the ends "
+      "followed\n",
+      as_picked, followed);
+  EXPECT_GT(followed, as_picked + 10);  // 231 -> 251 when written
 }
 
 }  // namespace
