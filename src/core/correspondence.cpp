@@ -390,45 +390,71 @@ struct ScatterShape {
   bool planar = false;
   double axis_x = 1, axis_y = 0;
 };
-ScatterShape scatterShape(size_t n, double sxx, double sxy, double syy) {
+// `norm(a, b)` is sqrt(a^2 + b^2): std::hypot for the fits that existed first (their
+// results stay as they were), a plain square root for the longer windows' fits, which run
+// three times a seam point (std::hypot costs several times more).
+template <typename Norm>
+ScatterShape scatterShapeBy(size_t n, double sxx, double sxy, double syy, Norm norm) {
   // Eigenvalues of the scatter; the main axis is the larger one's eigenvector.
   const double half_trace = 0.5 * (sxx + syy);
-  const double root = std::hypot(0.5 * (sxx - syy), sxy);
+  const double root = norm(0.5 * (sxx - syy), sxy);
   const double smallest = half_trace - root, largest = half_trace + root;
   ScatterShape shape;
   shape.planar = n >= 4 && smallest > 0.5;  // px^2 across the main direction
   if (std::abs(sxy) > 1e-12) {
     shape.axis_x = largest - syy;
     shape.axis_y = sxy;
-    const double norm = std::hypot(shape.axis_x, shape.axis_y);
-    shape.axis_x /= norm;
-    shape.axis_y /= norm;
+    const double length = norm(shape.axis_x, shape.axis_y);
+    shape.axis_x /= length;
+    shape.axis_y /= length;
   } else if (syy > sxx) {
     shape.axis_x = 0;
     shape.axis_y = 1;
   }
   return shape;
 }
+ScatterShape scatterShape(size_t n, double sxx, double sxy, double syy) {
+  return scatterShapeBy(n, sxx, sxy, syy, [](double a, double b) { return std::hypot(a, b); });
+}
+ScatterShape scatterShapeFast(size_t n, double sxx, double sxy, double syy) {
+  return scatterShapeBy(n, sxx, sxy, syy, [](double a, double b) { return std::sqrt(a * a + b * b); });
+}
 
-// scatterShape for four points or more, with square roots for std::hypot (which costs
-// several times more; the longer windows' fits run three times a seam point).
-ScatterShape scatterShapeFast(double sxx, double sxy, double syy) {
-  const double half_trace = 0.5 * (sxx + syy), half_difference = 0.5 * (sxx - syy);
-  const double root = std::sqrt(half_difference * half_difference + sxy * sxy);
-  ScatterShape shape;
-  shape.planar = half_trace - root > 0.5;
-  if (shape.planar) return shape;  // the axis is only used along a line
-  if (std::abs(sxy) > 1e-12) {
-    shape.axis_x = half_trace + root - syy;
-    shape.axis_y = sxy;
-    const double norm = std::sqrt(shape.axis_x * shape.axis_x + shape.axis_y * shape.axis_y);
-    shape.axis_x /= norm;
-    shape.axis_y /= norm;
-  } else if (syy > sxx) {
-    shape.axis_x = 0;
-    shape.axis_y = 1;
+// A window's sums with positions relative to the point fitted at.
+struct RelativeSums {
+  double n, u, v, uu, uv, vv, o, uo, vo;
+};
+
+// The affine fit's normal equations from the sums (in u and v when planar, along the main
+// axis otherwise), solved: their inverse, the coefficients and the right-hand side; false
+// when singular.
+bool solveAffine(const ScatterShape& shape, const RelativeSums& sum, double inverse[6], double beta[3], double rhs[3]) {
+  double normal[6];
+  normal[0] = sum.n;
+  rhs[0] = sum.o;
+  if (shape.planar) {
+    normal[1] = sum.u;
+    normal[2] = sum.v;
+    normal[3] = sum.uu;
+    normal[4] = sum.uv;
+    normal[5] = sum.vv;
+    rhs[1] = sum.uo;
+    rhs[2] = sum.vo;
+  } else {
+    const double x = shape.axis_x, y = shape.axis_y;
+    normal[1] = x * sum.u + y * sum.v;
+    normal[2] = 0;
+    normal[3] = x * x * sum.uu + 2 * x * y * sum.uv + y * y * sum.vv;
+    normal[4] = 0;
+    normal[5] = 1.0;  // unused parameter
+    rhs[1] = x * sum.uo + y * sum.vo;
+    rhs[2] = 0;
   }
-  return shape;
+  if (!invertSymmetric3(normal, inverse)) return false;
+  beta[0] = inverse[0] * rhs[0] + inverse[1] * rhs[1] + inverse[2] * rhs[2];
+  beta[1] = inverse[1] * rhs[0] + inverse[3] * rhs[1] + inverse[4] * rhs[2];
+  beta[2] = inverse[2] * rhs[0] + inverse[4] * rhs[1] + inverse[5] * rhs[2];
+  return true;
 }
 
 // fitOffset's first round when it keeps every point (all offsets within kMinOffsetGatePx of
@@ -470,31 +496,8 @@ class WindowSums {
     planar_ = shape.planar;
     axis_x_ = shape.axis_x;
     axis_y_ = shape.axis_y;
-    double normal[6], rhs[3];
-    normal[0] = count;
-    if (planar_) {
-      normal[1] = su_;
-      normal[2] = sv_;
-      normal[3] = suu_;
-      normal[4] = suv_;
-      normal[5] = svv_;
-      rhs[1] = suo_;
-      rhs[2] = svo_;
-    } else {
-      normal[1] = axis_x_ * su_ + axis_y_ * sv_;
-      normal[2] = 0;
-      normal[3] = axis_x_ * axis_x_ * suu_ + 2 * axis_x_ * axis_y_ * suv_ + axis_y_ * axis_y_ * svv_;
-      normal[4] = 0;
-      normal[5] = 1.0;  // unused parameter
-      rhs[1] = axis_x_ * suo_ + axis_y_ * svo_;
-      rhs[2] = 0;
-    }
-    rhs[0] = so_;
-    if (!invertSymmetric3(normal, inverse_)) return false;
-    beta_[0] = inverse_[0] * rhs[0] + inverse_[1] * rhs[1] + inverse_[2] * rhs[2];
-    beta_[1] = inverse_[1] * rhs[0] + inverse_[3] * rhs[1] + inverse_[4] * rhs[2];
-    beta_[2] = inverse_[2] * rhs[0] + inverse_[4] * rhs[1] + inverse_[5] * rhs[2];
-    return true;
+    double rhs[3];
+    return solveAffine(shape, {count, su_, sv_, suu_, suv_, svv_, so_, suo_, svo_}, inverse_, beta_, rhs);
   }
   bool decided() const { return decided_; }
 
@@ -593,34 +596,10 @@ class MomentPrefix {
     const double svv = sum.vv - 2 * b * sum.v + n * b * b;
     const double suo = sum.uo - a * sum.o, svo = sum.vo - b * sum.o;
     const double mean_u = su / n, mean_v = sv / n;
-    const ScatterShape shape =
-        scatterShapeFast(suu / n - mean_u * mean_u, suv / n - mean_u * mean_v, svv / n - mean_v * mean_v);
-    double normal[6], rhs[3];
-    normal[0] = n;
-    rhs[0] = sum.o;
-    if (shape.planar) {
-      normal[1] = su;
-      normal[2] = sv;
-      normal[3] = suu;
-      normal[4] = suv;
-      normal[5] = svv;
-      rhs[1] = suo;
-      rhs[2] = svo;
-    } else {
-      const double x = shape.axis_x, y = shape.axis_y;
-      normal[1] = x * su + y * sv;
-      normal[2] = 0;
-      normal[3] = x * x * suu + 2 * x * y * suv + y * y * svv;
-      normal[4] = 0;
-      normal[5] = 1.0;  // unused parameter
-      rhs[1] = x * suo + y * svo;
-      rhs[2] = 0;
-    }
-    double inverse[6];
-    if (!invertSymmetric3(normal, inverse)) return std::nullopt;
-    const double beta[3] = {inverse[0] * rhs[0] + inverse[1] * rhs[1] + inverse[2] * rhs[2],
-                            inverse[1] * rhs[0] + inverse[3] * rhs[1] + inverse[4] * rhs[2],
-                            inverse[2] * rhs[0] + inverse[4] * rhs[1] + inverse[5] * rhs[2]};
+    const ScatterShape shape = scatterShapeFast(static_cast<size_t>(n), suu / n - mean_u * mean_u,
+                                                suv / n - mean_u * mean_v, svv / n - mean_v * mean_v);
+    double inverse[6], beta[3], rhs[3];
+    if (!solveAffine(shape, {n, su, sv, suu, suv, svv, sum.o, suo, svo}, inverse, beta, rhs)) return std::nullopt;
     // At the least-squares solution the residuals' sum of squares is oo - beta . rhs.
     const double ssr = std::max(0.0, sum.oo - (beta[0] * rhs[0] + beta[1] * rhs[1] + beta[2] * rhs[2]));
     const double dof = std::max(1.0, n - (shape.planar ? 3 : 2));

@@ -382,6 +382,24 @@ TEST(Correspondence, PsvsTJunctionCoversBarAndStem) {
   }
 }
 
+// A rectified pair, f = 1000 px, principal point (cx, cy), b = 80 mm, no rotation.
+RectifiedStereoGeometry rectifiedPair(double cx, double cy) {
+  StereoRectification rectification;
+  rectification.P1 = (cv::Mat_<double>(3, 4) << 1000, 0, cx, 0, 0, 1000, cy, 0, 0, 0, 1, 0);
+  rectification.P2 = (cv::Mat_<double>(3, 4) << 1000, 0, cx, -80000, 0, 1000, cy, 0, 0, 0, 1, 0);
+  rectification.R1 = cv::Mat::eye(3, 3, CV_64F);
+  return RectifiedStereoGeometry(rectification);
+}
+
+// Darkens row v of `grey` by a line 3 px wide centred at u = centre (110 grey levels where
+// it covers a whole pixel, box-filtered: the share of each pixel it covers).
+void drawDarkLineRow(cv::Mat1f& grey, int v, double centre) {
+  for (int u = static_cast<int>(centre) - 4; u <= static_cast<int>(centre) + 4; ++u) {
+    const double covered = std::max(0.0, std::min(u + 0.5, centre + 1.5) - std::max(u - 0.5, centre - 1.5));
+    grey(v, u) -= static_cast<float>(110 * covered);
+  }
+}
+
 // A rectified pair with one dark line 3 px wide in each view: in the reference view at
 // u = 250 + 0.05 (v - 250), in the other at that plus `offset(v)`, over rows 40..460, each
 // view on its own smooth random texture (RMS 15 grey levels, as a PSVS copy lies on the
@@ -400,11 +418,7 @@ double fittedOffsetError(const std::function<double(double)>& offset, const Corr
     edges = cv::Mat1b::zeros(size);
     for (int v = 40; v <= 460; ++v) {
       const double c = line_centre(v);
-      for (int u = static_cast<int>(c) - 4; u <= static_cast<int>(c) + 4; ++u) {
-        // Share of pixel [u - 0.5, u + 0.5] inside the line [c - 1.5, c + 1.5].
-        const double covered = std::max(0.0, std::min(u + 0.5, c + 1.5) - std::max(u - 0.5, c - 1.5));
-        grey(v, u) -= static_cast<float>(110 * covered);
-      }
+      drawDarkLineRow(grey, v, c);
       edges(v, static_cast<int>(std::lround(c))) = 255;
     }
     return grey;
@@ -415,11 +429,7 @@ double fittedOffsetError(const std::function<double(double)>& offset, const Corr
       2, [&](double v) { return centre(v) + offset(v); }, other_edges);
   std::vector<cv::Point> seam;
   for (int v = 40; v <= 460; ++v) seam.emplace_back(static_cast<int>(std::lround(centre(v))), v);
-  StereoRectification rectification;
-  rectification.P1 = (cv::Mat_<double>(3, 4) << 1000, 0, 250, 0, 0, 1000, 250, 0, 0, 0, 1, 0);
-  rectification.P2 = (cv::Mat_<double>(3, 4) << 1000, 0, 250, -80000, 0, 1000, 250, 0, 0, 0, 1, 0);
-  rectification.R1 = cv::Mat::eye(3, 3, CV_64F);
-  const RectifiedStereoGeometry geometry(rectification);
+  const RectifiedStereoGeometry geometry = rectifiedPair(250, 250);
   const auto result =
       correspondSeam({reference_grey, other_grey, reference_edges, other_edges}, seam, geometry, options);
   if (!result) {
@@ -478,11 +488,7 @@ TEST(Correspondence, UnmatchedCrossingBesideItsNeighboursTakesTheirLine) {
     edges = cv::Mat1b::zeros(size);
     for (int v = 50; v <= 250; ++v) {
       const double c = base + 0.1 * (v - 50);
-      const double drawn = c + (v == 150 ? shifted_row_offset : 0.0);
-      for (int u = static_cast<int>(drawn) - 4; u <= static_cast<int>(drawn) + 4; ++u) {
-        const double covered = std::max(0.0, std::min(u + 0.5, drawn + 1.5) - std::max(u - 0.5, drawn - 1.5));
-        grey(v, u) -= static_cast<float>(110 * covered);
-      }
+      drawDarkLineRow(grey, v, c + (v == 150 ? shifted_row_offset : 0.0));
       edges(v, static_cast<int>(std::lround(c))) = 255;
     }
     return grey;
@@ -493,11 +499,7 @@ TEST(Correspondence, UnmatchedCrossingBesideItsNeighboursTakesTheirLine) {
   other_edges.row(150).setTo(0);
   std::vector<cv::Point> seam;
   for (int v = 50; v <= 250; ++v) seam.emplace_back(static_cast<int>(std::lround(250 + 0.1 * (v - 50))), v);
-  StereoRectification rectification;
-  rectification.P1 = (cv::Mat_<double>(3, 4) << 1000, 0, 200, 0, 0, 1000, 150, 0, 0, 0, 1, 0);
-  rectification.P2 = (cv::Mat_<double>(3, 4) << 1000, 0, 200, -80000, 0, 1000, 150, 0, 0, 0, 1, 0);
-  rectification.R1 = cv::Mat::eye(3, 3, CV_64F);
-  const RectifiedStereoGeometry geometry(rectification);
+  const RectifiedStereoGeometry geometry = rectifiedPair(200, 150);
   const auto result = correspondSeam({reference_grey, other_grey, reference_edges, other_edges}, seam, geometry);
   ASSERT_TRUE(result) << result.message();
   bool found = false;
@@ -624,11 +626,7 @@ TEST(Correspondence, TooFewDirectMatchesAreRefused) {
   cv::line(other_grey, {250, 150}, {250, 151}, 40, 2);
   std::vector<cv::Point> seam;
   for (int y = 50; y <= 250; ++y) seam.emplace_back(300, y);
-  StereoRectification rectification;
-  rectification.P1 = (cv::Mat_<double>(3, 4) << 1000, 0, 200, 0, 0, 1000, 150, 0, 0, 0, 1, 0);
-  rectification.P2 = (cv::Mat_<double>(3, 4) << 1000, 0, 200, -80000, 0, 1000, 150, 0, 0, 0, 1, 0);
-  rectification.R1 = cv::Mat::eye(3, 3, CV_64F);
-  const RectifiedStereoGeometry geometry(rectification);
+  const RectifiedStereoGeometry geometry = rectifiedPair(200, 150);
   const auto result = correspondSeam({grey, other_grey, reference_edges, other_edges}, seam, geometry);
   ASSERT_FALSE(result);
   EXPECT_THAT(result.message(), HasSubstr("no reliable correspondence")) << result.message();
