@@ -15,6 +15,7 @@
 #include "sparse_rows.h"
 
 namespace seampilot {
+
 const char* viewRoleName(ViewRole role) {
   return role == ViewRole::kLeft ? "left" : "right";
 }
@@ -2081,9 +2082,14 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
       // histogram along the seam.
       std::vector<int> level_histogram(static_cast<size_t>(level_count), 0);
       const long count = static_cast<long>(n);
+      // Seam position j as an index: around a closed seam, -1 past an open one's ends.
+      auto seamIndex = [&](long j) -> long {
+        if (polyline.closed) return ((j % count) + count) % count;
+        return j >= 0 && j < count ? j : -1;
+      };
       auto levelAt = [&](long j) {
-        if (polyline.closed) j = ((j % count) + count) % count;
-        return j >= 0 && j < count ? levels[static_cast<size_t>(j)] : -1;
+        j = seamIndex(j);
+        return j >= 0 ? levels[static_cast<size_t>(j)] : -1;
       };
       auto countLevel = [&](long j, int change) {
         if (const int level = levelAt(j); level >= 0) level_histogram[static_cast<size_t>(level)] += change;
@@ -2149,24 +2155,23 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         // weld scene's zig-zag at row 297, 1.2 px along the row beside its neighbours,
         // lengthened the 3D path there by a 28 % step) it takes that line's position.
         if (!measured[i] && reference[k][i].steep) {
-          const long count_i = static_cast<long>(n);
+          // The nearest matched steep sample within kMaxUnmatchedNeighbourSteps that way.
           auto measuredNeighbour = [&](long direction) -> long {
             for (long step = 1; step <= kMaxUnmatchedNeighbourSteps; ++step) {
-              long j = static_cast<long>(i) + direction * step;
-              if (polyline.closed) j = ((j % count_i) + count_i) % count_i;
-              if (j < 0 || j >= count_i) return -1;
-              if (measured[static_cast<size_t>(j)] && reference[k][static_cast<size_t>(j)].steep) return step;
+              const long j = seamIndex(static_cast<long>(i) + direction * step);
+              if (j < 0) return -1;
+              if (measured[static_cast<size_t>(j)] && reference[k][static_cast<size_t>(j)].steep) return j;
             }
             return -1;
           };
           const long before = measuredNeighbour(-1), after = measuredNeighbour(+1);
-          if (before > 0 && after > 0) {
-            auto at = [&](long j) {
-              if (polyline.closed) j = ((j % count_i) + count_i) % count_i;
-              return points[static_cast<size_t>(j)].reference;
-            };
-            const cv::Point2d a = at(static_cast<long>(i) - before), b = at(static_cast<long>(i) + after);
-            const double t = static_cast<double>(before) / static_cast<double>(before + after);
+          if (before >= 0 && after >= 0) {
+            const cv::Point2d a = points[static_cast<size_t>(before)].reference;
+            const cv::Point2d b = points[static_cast<size_t>(after)].reference;
+            // Steps along the seam to each (around a closed seam's start too).
+            const long steps_before = (static_cast<long>(i) - before + count) % count;
+            const long steps_after = (after - static_cast<long>(i) + count) % count;
+            const double t = static_cast<double>(steps_before) / static_cast<double>(steps_before + steps_after);
             const cv::Point2d between = a + t * (b - a);
             const cv::Point2d normal = reference[k][i].normal;
             const cv::Point2d pixel(polyline.pixels[i]);
