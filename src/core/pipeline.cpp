@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <fstream>
 #include <iterator>
 #include <list>
@@ -18,7 +19,6 @@
 #include "seampilot/core/atomic_file.h"
 #include "seampilot/core/image_file.h"
 #include "seampilot/core/yaml_text_check.h"
-#include "sparse_rows.h"
 
 namespace seampilot {
 namespace {
@@ -144,133 +144,149 @@ Status runMorphology(const StepContext& context, const cv::Mat& in, cv::Mat& out
   return Status::ok();
 }
 
-// out[x] = 1 where row[x] is set and not all of its 8 neighbours are, for x in 1..cols (the
-// rows are 0/1 with a zero border). Restrict-qualified: the compiler may then vectorize.
-void markContour(const std::uint8_t* __restrict above, const std::uint8_t* __restrict row,
-                 const std::uint8_t* __restrict below, std::uint8_t* __restrict out, int cols) {
-  for (int x = 1; x <= cols; ++x) {
-    const auto surrounded = static_cast<std::uint8_t>(above[x - 1] & above[x] & above[x + 1] & row[x - 1] & row[x + 1] &
-                                                      below[x - 1] & below[x] & below[x + 1]);
-    out[x] = static_cast<std::uint8_t>(row[x] & ~surrounded & 1);
-  }
-}
-
 }  // namespace
 
-// Zhang-Suen thinning (Zhang & Suen 1984, as cv::ximgproc::thinning THINNING_ZHANGSUEN) on a
-// zero-padded copy, so pixels on the image border thin too. Only pixels whose neighbourhood
-// changed are looked at again: each sub-iteration has its own list, a pixel leaves it once
-// found not deletable there and comes back when a neighbour is deleted (the result is the
-// whole-image algorithm's, tests/core/pipeline_test.cpp checks it against one).
+// Zhang-Suen thinning (Zhang & Suen 1984, as cv::ximgproc::thinning THINNING_ZHANGSUEN), 64
+// pixels at a time: each sub-iteration's test is bit-sliced logic on the words of the row and
+// the rows above and below. Only words whose neighbourhood changed are looked at again: each
+// sub-iteration has its own list, a word leaves it once looked at and comes back when a pixel
+// of its 3x3 neighbourhood is deleted (the result is the whole-image algorithm's,
+// tests/core/pipeline_test.cpp checks it against one).
 void zhangSuenThin(const cv::Mat& binary, cv::Mat& out) {
   const int rows = binary.rows;
   const int cols = binary.cols;
-  const int stride = cols + 2;
-  // Reused between calls (one set per thread); bound once, not looked up per pixel.
+  // 64 pixels a word: a zero word on each side of a row and a zero row above and below (so
+  // pixels on the image border thin too); bit b of word w of a row is its column 64 (w - 1) + b.
+  const int row_words = (cols + 63) / 64;
+  const int stride = row_words + 2;
   struct Scratch {
-    std::vector<std::uint8_t> image;
-    std::vector<std::uint8_t> listed;  // bit k: in lists[k]
-    std::array<std::vector<int>, 2> lists;
-    std::vector<int> deleted;
-    std::vector<std::uint8_t> contour;  // one row
+    std::vector<std::uint64_t> image;
+    std::vector<std::uint8_t> listed;       // per word, bit k: in lists[k]
+    std::array<std::vector<int>, 2> lists;  // per sub-iteration: the words to look at again
+    std::vector<std::pair<int, std::uint64_t>> deletions;
   };
   thread_local Scratch scratch;
   auto& image = scratch.image;
+  auto& deletions = scratch.deletions;
+  image.assign(static_cast<std::size_t>((rows + 2) * stride), 0);
   auto& listed = scratch.listed;
   auto& lists = scratch.lists;
-  auto& deleted = scratch.deleted;
-  image.assign(static_cast<std::size_t>((rows + 2) * stride), 0);
   listed.assign(image.size(), 0);
   for (auto& list : lists) list.clear();
   for (int y = 0; y < rows; ++y) {
     const std::uint8_t* src = binary.ptr<std::uint8_t>(y);
-    std::uint8_t* dst = image.data() + (y + 1) * stride + 1;
-    for (int x = 0; x < cols; ++x) dst[x] = src[x] != 0;
-  }
-  // Neighbours P2..P9: N, NE, E, SE, S, SW, W, NW; bit k of a code is P(k+2).
-  const std::array<int, 8> offsets = {-stride, -stride + 1, 1, stride + 1, stride, stride - 1, -1, -stride - 1};
-  static const std::array<std::array<bool, 256>, 2> deletable = [] {
-    std::array<std::array<bool, 256>, 2> table{};
-    for (int code = 0; code < 256; ++code) {
-      std::array<int, 8> p{};
-      for (int k = 0; k < 8; ++k) p[static_cast<std::size_t>(k)] = (code >> k) & 1;
-      int neighbours = 0;
-      int transitions = 0;
-      for (std::size_t k = 0; k < 8; ++k) {
-        neighbours += p[k];
-        transitions += (p[k] == 0 && p[(k + 1) % 8] == 1) ? 1 : 0;
+    std::uint64_t* dst = image.data() + (y + 1) * stride + 1;
+    for (int w = 0; w < row_words; ++w) {
+      const int begin = w * 64;
+      const int end = std::min(cols, begin + 64);
+      std::uint64_t bits = 0;
+      int x = begin;
+      for (; x + 8 <= end; x += 8) {
+        std::uint64_t bytes;
+        std::memcpy(&bytes, src + x, sizeof bytes);
+        // The high bit of each byte set where the byte is nonzero, then the 8 high bits gathered.
+        const std::uint64_t low7 = bytes & 0x7F7F7F7F7F7F7F7FULL;
+        const std::uint64_t nonzero = ((low7 + 0x7F7F7F7F7F7F7F7FULL) | bytes) & 0x8080808080808080ULL;
+        bits |= ((nonzero * 0x0002040810204081ULL) >> 56) << (x - begin);
       }
-      const int p2 = p[0], p4 = p[2], p6 = p[4], p8 = p[6];
-      const bool base = transitions == 1 && neighbours >= 2 && neighbours <= 6;
-      table[0][static_cast<std::size_t>(code)] = base && p2 * p4 * p6 == 0 && p4 * p6 * p8 == 0;
-      table[1][static_cast<std::size_t>(code)] = base && p2 * p4 * p8 == 0 && p2 * p6 * p8 == 0;
-    }
-    return table;
-  }();
-  // Written out (the loop over `offsets` is not unrolled: the stride is a run-time value).
-  auto codeAt = [stride, pixels = image.data()](int index) {
-    const std::uint8_t* above = pixels + index - stride;
-    const std::uint8_t* here = pixels + index;
-    const std::uint8_t* below = pixels + index + stride;
-    return above[0] | above[1] << 1 | here[1] << 2 | below[1] << 3 | below[0] << 4 | below[-1] << 5 | here[-1] << 6 |
-           above[-1] << 7;
-  };
-
-  // Contour pixels start in both lists (a pixel with all 8 neighbours set is never
-  // deletable). A row's contour is found with byte operations over the whole row (the
-  // pixels are 0 or 1; the loop vectorizes), then listed in raster order.
-  auto& contour = scratch.contour;
-  contour.assign(static_cast<std::size_t>(stride), 0);
-  for (int y = 1; y <= rows; ++y) {
-    const std::uint8_t* above = image.data() + (y - 1) * stride;
-    const std::uint8_t* row = image.data() + y * stride;
-    const std::uint8_t* below = image.data() + (y + 1) * stride;
-    markContour(above, row, below, contour.data(), cols);
-    for (int x = detail::nextSetByte(contour.data(), 1, cols + 1); x <= cols;
-         x = detail::nextSetByte(contour.data(), x + 1, cols + 1)) {
-      const int index = y * stride + x;
-      lists[0].push_back(index);
-      lists[1].push_back(index);
-      listed[static_cast<std::size_t>(index)] = 3;
+      for (; x < end; ++x) bits |= static_cast<std::uint64_t>(src[x] != 0) << (x - begin);
+      dst[w] = bits;
     }
   }
+  // Every word with foreground is looked at in both sub-iterations at first.
+  for (int index = 0; index < static_cast<int>(image.size()); ++index) {
+    if (image[static_cast<std::size_t>(index)] == 0) continue;
+    lists[0].push_back(index);
+    lists[1].push_back(index);
+    listed[static_cast<std::size_t>(index)] = 3;
+  }
+  // A word is looked at again when a pixel of its 3x3 neighbourhood was deleted (words without
+  // foreground never gain any).
+  auto relist = [&](int index) {
+    const auto i = static_cast<std::size_t>(index);
+    if (image[i] == 0 || listed[i] == 3) return;
+    const auto missing = static_cast<std::uint8_t>(~listed[i] & 3);
+    listed[i] = 3;
+    if (missing & 1) lists[0].push_back(index);
+    if (missing & 2) lists[1].push_back(index);
+  };
+  auto markAround = [&](int index, std::uint64_t deleted) {
+    for (int centre : {index - stride, index, index + stride}) {
+      relist(centre);
+      if (deleted & 1) relist(centre - 1);
+      if (deleted >> 63) relist(centre + 1);
+    }
+  };
   bool changed = true;
   while (changed) {
     changed = false;
     for (int iteration = 0; iteration < 2; ++iteration) {
       const auto bit = static_cast<std::uint8_t>(1 << iteration);
       auto& list = lists[static_cast<std::size_t>(iteration)];
-      // Every listed pixel is decided on the image as it was before this sub-iteration.
-      deleted.clear();
+      deletions.clear();
       for (int index : list) {
         listed[static_cast<std::size_t>(index)] &= static_cast<std::uint8_t>(~bit);
-        if (image[static_cast<std::size_t>(index)] &&
-            deletable[static_cast<std::size_t>(iteration)][static_cast<std::size_t>(codeAt(index))]) {
-          deleted.push_back(index);
+        const std::uint64_t here = image[static_cast<std::size_t>(index)];
+        if (here == 0) continue;
+        const std::uint64_t* up = image.data() + index - stride;
+        const std::uint64_t* mid = image.data() + index;
+        const std::uint64_t* down = image.data() + index + stride;
+        // Bit b of a mask: that neighbour of the pixel at bit b.
+        const std::uint64_t p2 = up[0];
+        const std::uint64_t p3 = (up[0] >> 1) | (up[1] << 63);
+        const std::uint64_t p4 = (mid[0] >> 1) | (mid[1] << 63);
+        const std::uint64_t p5 = (down[0] >> 1) | (down[1] << 63);
+        const std::uint64_t p6 = down[0];
+        const std::uint64_t p7 = (down[0] << 1) | (down[-1] >> 63);
+        const std::uint64_t p8 = (mid[0] << 1) | (mid[-1] >> 63);
+        const std::uint64_t p9 = (up[0] << 1) | (up[-1] >> 63);
+        // B, the neighbour count, bit-sliced by full adders.
+        const std::uint64_t s0 = p2 ^ p3 ^ p4, c0 = (p2 & p3) | (p4 & (p2 ^ p3));
+        const std::uint64_t s1 = p5 ^ p6 ^ p7, c1 = (p5 & p6) | (p7 & (p5 ^ p6));
+        const std::uint64_t s2 = p8 ^ p9, c2 = p8 & p9;
+        const std::uint64_t bit0 = s0 ^ s1 ^ s2, k0 = (s0 & s1) | (s2 & (s0 ^ s1));
+        const std::uint64_t t0 = c0 ^ c1 ^ c2, d0 = (c0 & c1) | (c2 & (c0 ^ c1));
+        const std::uint64_t bit1 = t0 ^ k0, d1 = t0 & k0;
+        const std::uint64_t bit2 = d0 ^ d1, bit3 = d0 & d1;
+        const std::uint64_t count_2_to_6 = (bit1 | bit2) & ~bit3 & ~(bit2 & bit1 & bit0);
+        // A, the 0 -> 1 transitions around P2..P9, P2: exactly one.
+        std::uint64_t one = 0, two = 0;
+        for (std::uint64_t rise : {~p2 & p3, ~p3 & p4, ~p4 & p5, ~p5 & p6, ~p6 & p7, ~p7 & p8, ~p8 & p9, ~p9 & p2}) {
+          two |= one & rise;
+          one |= rise;
         }
+        const std::uint64_t side =
+            iteration == 0 ? ~(p2 & p4 & p6) & ~(p4 & p6 & p8) : ~(p2 & p4 & p8) & ~(p2 & p6 & p8);
+        const std::uint64_t deleted = here & count_2_to_6 & one & ~two & side;
+        if (deleted != 0) deletions.emplace_back(index, deleted);
       }
       list.clear();
-      if (deleted.empty()) continue;
+      if (deletions.empty()) continue;
       changed = true;
-      for (int index : deleted) image[static_cast<std::size_t>(index)] = 0;
-      // The foreground neighbours of removed pixels are looked at again in both sub-iterations.
-      for (int index : deleted) {
-        for (int offset : offsets) {
-          const auto neighbour = static_cast<std::size_t>(index + offset);
-          if (!image[neighbour] || listed[neighbour] == 3) continue;
-          const auto missing = static_cast<std::uint8_t>(~listed[neighbour] & 3);
-          listed[neighbour] = 3;
-          if (missing & 1) lists[0].push_back(index + offset);
-          if (missing & 2) lists[1].push_back(index + offset);
-        }
-      }
+      for (const auto& [index, deleted] : deletions) image[static_cast<std::size_t>(index)] &= ~deleted;
+      for (const auto& [index, deleted] : deletions) markAround(index, deleted);
     }
   }
+  // Each byte of a word as the 8 pixels it holds, 0 or 255.
+  static const std::array<std::array<std::uint8_t, 8>, 256> expanded = [] {
+    std::array<std::array<std::uint8_t, 8>, 256> table{};
+    for (std::size_t bits = 0; bits < 256; ++bits) {
+      for (std::size_t b = 0; b < 8; ++b) table[bits][b] = ((bits >> b) & 1) ? 255 : 0;
+    }
+    return table;
+  }();
   out.create(rows, cols, CV_8UC1);
   for (int y = 0; y < rows; ++y) {
-    const std::uint8_t* src = image.data() + (y + 1) * stride + 1;
+    const std::uint64_t* src = image.data() + (y + 1) * stride + 1;
     std::uint8_t* dst = out.ptr<std::uint8_t>(y);
-    for (int x = 0; x < cols; ++x) dst[x] = src[x] ? 255 : 0;
+    for (int w = 0; w < row_words; ++w) {
+      const int begin = w * 64;
+      const int count = std::min(64, cols - begin);
+      const std::uint64_t bits = src[w];
+      int b = 0;
+      for (; b + 8 <= count; b += 8) std::memcpy(dst + begin + b, expanded[(bits >> b) & 0xFF].data(), 8);
+      for (; b < count; ++b) dst[begin + b] = ((bits >> b) & 1) ? 255 : 0;
+    }
   }
 }
 

@@ -395,12 +395,32 @@ TEST(PipelineOps, ThinIsTheTextbookZhangSuen) {
   cv::line(shapes, {10, 190}, {230, 120}, cv::Scalar(255), 9);
   cv::ellipse(shapes, {170, 140}, {50, 25}, 30, 0, 360, cv::Scalar(255), 7);
   inputs.push_back(shapes);
+  // Widths on either side of the 64-pixel words the thinning works in, a single row and
+  // column, an image that is all foreground, and values other than 255 (any nonzero is set).
+  for (const cv::Size size : {cv::Size(63, 40), cv::Size(64, 40), cv::Size(65, 40), cv::Size(128, 30),
+                              cv::Size(129, 30), cv::Size(200, 1), cv::Size(1, 50), cv::Size(7, 3)}) {
+    cv::Mat noise(size, CV_8UC1);
+    rng.fill(noise, cv::RNG::UNIFORM, 0, 256);
+    cv::GaussianBlur(noise, noise, cv::Size(0, 0), 1.5);
+    cv::Mat binary;
+    cv::threshold(noise, binary, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU);
+    inputs.push_back(binary);
+  }
+  inputs.push_back(cv::Mat(70, 130, CV_8UC1, cv::Scalar(255)));
   for (size_t i = 0; i < inputs.size(); ++i) {
     const cv::Mat expected = textbookZhangSuen(inputs[i]);
     const cv::Mat thin = runLast(single("thin"), inputs[i]);
     ASSERT_GT(cv::countNonZero(expected), 0) << "input " << i;
     EXPECT_EQ(cv::countNonZero(thin != expected), 0) << "input " << i;
   }
+  // The seam graph thins masks itself: any nonzero value is foreground there.
+  cv::Mat grey_levels = cv::Mat::zeros(60, 140, CV_8UC1);
+  cv::rectangle(grey_levels, cv::Rect(0, 0, 140, 12), cv::Scalar(1), -1);
+  cv::rectangle(grey_levels, cv::Rect(60, 0, 10, 60), cv::Scalar(128), -1);
+  cv::circle(grey_levels, {110, 40}, 15, cv::Scalar(37), -1);
+  cv::Mat thin;
+  zhangSuenThin(grey_levels, thin);
+  EXPECT_EQ(cv::countNonZero(thin != textbookZhangSuen(grey_levels)), 0);
 }
 
 TEST(PipelineOps, ThinRefusesANonBinaryInput) {
