@@ -1144,21 +1144,27 @@ std::pair<cv::Point2d, cv::Point2d> fitLine(const std::deque<cv::Point2d>& point
 // usually still has it. From each free end of an open polyline the seam is followed on the
 // grey image, a row at a time where it is steep and a column at a time where it is not.
 // A crossing is the seam's when it lies within kExtendGatePx (across the seam) of the line
-// through the last kExtendPredictPoints crossings, has the polarity of the seam's last
-// kExtendFitPoints pixels and kExtendMinContrast..kExtendMaxContrast of their median
-// contrast, and the grey levels on both sides stay within kExtendMaxLevelChange of that
-// contrast from theirs. The upper bound and the levels stop it where the seam meets the
-// plate's outline (a stronger step, and the background on one side); a weaker stretch
-// ends it after kExtendMaxMisses rows. Returns the pixels added (8-connected to the ends).
+// through the last kExtendPredictPoints crossings or of the line through the last
+// kExtendFitPoints, has the polarity of the seam's last kExtendFitPoints pixels and
+// kExtendMinContrast..kExtendMaxContrast of their median contrast, and the grey levels on
+// both sides stay within kExtendMaxLevelChange of that contrast from theirs. The short line
+// follows a bend; the long one a straight seam, whose crossings the texture moves by a few
+// tenths of a pixel each, which tilts the short line by as much per row. The upper bound and
+// the levels stop it where the seam meets the plate's outline (a stronger step, and the
+// background on one side); a weaker stretch ends it after kExtendMaxMisses rows, and another
+// piece of the seam within kExtendBesidePx ends it at once (the ordering bridges that gap;
+// run on beside the piece, the trace drifts onto the texture). Returns the pixels added
+// (8-connected to the ends).
 constexpr size_t kExtendFitPoints = 12;
 constexpr double kExtendGatePx = 1.0;
 constexpr double kExtendMinContrast = 0.6;
 constexpr double kExtendMaxContrast = 1.5;
 constexpr int kExtendMaxOnSeam = 3;
-constexpr int kExtendMaxMisses = 2;
+constexpr int kExtendMaxMisses = 3;
 constexpr double kExtendMaxLevelChange = 0.6;
 constexpr size_t kExtendTrimmed = 1;
 constexpr size_t kExtendPredictPoints = 6;
+constexpr int kExtendBesidePx = 2;
 std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<OrderedPolyline>& ordered,
                                       const RowColumns& seam_rows, SeamProfile profile, const SubpixelOptions& subpixel,
                                       int max_steps) {
@@ -1257,6 +1263,10 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
                          ((steep ? direction.y : direction.x) > 0 ? 1 : -1);
         const double predicted = steep ? centre.x + direction.x * (next - centre.y) / direction.y
                                        : centre.y + direction.y * (next - centre.x) / direction.x;
+        const auto [long_centre, long_direction] = fitLine(recent, kExtendFitPoints);
+        const double long_predicted =
+            steep ? long_centre.x + long_direction.x * (next - long_centre.y) / long_direction.y
+                  : long_centre.y + long_direction.y * (next - long_centre.x) / long_direction.x;
         const cv::Point pixel = steep ? cv::Point(static_cast<int>(std::lround(predicted)), next)
                                       : cv::Point(next, static_cast<int>(std::lround(predicted)));
         if (pixel.x < margin || pixel.y < margin || pixel.x >= grey.cols - margin || pixel.y >= grey.rows - margin)
@@ -1267,8 +1277,11 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
         seam_normal = normal;
         const auto m = measure(pixel, steep, predicted);
         // The gate is across the seam: a miss along the row of a 45 deg seam is 0.7 of it.
+        auto withinGate = [&](double prediction) {
+          return std::abs(((steep ? m->x : m->y) - prediction) * (steep ? direction.y : direction.x)) <= kExtendGatePx;
+        };
         const bool found =
-            m && std::abs(((steep ? m->x : m->y) - predicted) * (steep ? direction.y : direction.x)) <= kExtendGatePx &&
+            m && (withinGate(predicted) || (std::isfinite(long_predicted) && withinGate(long_predicted))) &&
             contrastWithin(polarity * crossContrast(grey, *m, normal, profile)) && levelsWithin(*m, normal);
         if (!found) {
           // A row or two where the texture hides the step: on along the curve.
@@ -1279,6 +1292,16 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
         misses = 0;
         const cv::Point reached(static_cast<int>(std::lround(m->x)), static_cast<int>(std::lround(m->y)));
         if (std::find(added.begin(), added.end(), reached) != added.end()) break;
+        // Another piece of the seam beside the crossing (not the end the trace started from).
+        bool beside_other_piece = false;
+        for (int dy = -kExtendBesidePx; dy <= kExtendBesidePx && !beside_other_piece; ++dy) {
+          for (int dx = -kExtendBesidePx; dx <= kExtendBesidePx && !beside_other_piece; ++dx) {
+            const cv::Point q(reached.x + dx, reached.y + dy);
+            beside_other_piece =
+                inSeam(seam_rows, q) && std::max(std::abs(q.x - end.x), std::abs(q.y - end.y)) > 2 * kExtendBesidePx;
+          }
+        }
+        if (beside_other_piece) break;
         // A few pixels of the seam's own edge on the way (what an edge detector kept of a
         // weak stretch) are passed; running along it, the seam has closed on itself.
         on_seam_run = inSeam(seam_rows, reached) ? on_seam_run + 1 : 0;

@@ -257,14 +257,34 @@ SeamGraph buildSeamGraph(const std::vector<cv::Point>& pixels) {
     raster.mask = thinned;
   }
   SeamGraph graph = buildFromRaster(raster);
-  // Prune short spurs (end node - junction) left by skeletonization, then rebuild.
+  // Prune short spurs (end node - junction) left by skeletonization, then rebuild. Where a
+  // junction has several and one is clearly the longest, that one is the seam's end and a
+  // side spur made the junction (Canny's 2 px thick edge at a step's end): it is kept.
+  auto isSpur = [&](const SeamBranch& branch) {
+    if (branch.from_node < 0 || branch.to_node < 0) return false;
+    const auto& from = graph.nodes[static_cast<size_t>(branch.from_node)];
+    const auto& to = graph.nodes[static_cast<size_t>(branch.to_node)];
+    return static_cast<int>(branch.pixels.size()) < kMinSpurLength && from.is_end != to.is_end;
+  };
+  auto junctionOf = [&](const SeamBranch& branch) {
+    return graph.nodes[static_cast<size_t>(branch.from_node)].is_end ? branch.to_node : branch.from_node;
+  };
   for (int round = 0; round < 3; ++round) {
     bool pruned = false;
     for (const auto& branch : graph.branches) {
-      if (branch.from_node < 0 || branch.to_node < 0) continue;
+      if (!isSpur(branch)) continue;
       const auto& from = graph.nodes[static_cast<size_t>(branch.from_node)];
       const auto& to = graph.nodes[static_cast<size_t>(branch.to_node)];
-      if (static_cast<int>(branch.pixels.size()) >= kMinSpurLength || from.is_end == to.is_end) continue;
+      // The junction's other spurs: this one is kept when at least twice the longest of them.
+      const int junction = junctionOf(branch);
+      size_t longest_other = 0;
+      bool has_other = false;
+      for (const auto& other : graph.branches) {
+        if (&other == &branch || !isSpur(other) || junctionOf(other) != junction) continue;
+        longest_other = std::max(longest_other, other.pixels.size());
+        has_other = true;
+      }
+      if (has_other && branch.pixels.size() >= 2 * longest_other) continue;
       for (const cv::Point& p : branch.pixels) {
         const bool on_junction =
             (!from.is_end && std::find(from.pixels.begin(), from.pixels.end(), p) != from.pixels.end()) ||

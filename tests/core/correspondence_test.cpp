@@ -232,12 +232,13 @@ TEST(Correspondence, PsvsMeetsTargets) {
   expectTargets(errorsOf(runPsvs({SeamShape::kArc, SeamStyle::kStepEdge}, false)), "psvs step arc");
 }
 
-// The PSVS straight step seam's points are within the accuracy targets, but it is covered
-// only 60 % (in the known gaps below): Canny finds no edge on its lower third in either copy,
-// and the step there is weaker than 0.6 of the rest, so it is not followed on the grey image.
-TEST(Correspondence, PsvsStraightStepSeamMeetsTheAccuracyTargets) {
+// Canny finds no edge on the PSVS straight step seam's lower third in the clicked copy: it is
+// followed there on the grey image, along the line through the last 12 crossings where the
+// texture tilts the line through the last 6 (60.6 % covered before). Its top end forks into
+// a 2 px side spur, which no longer takes the 6 px of seam beyond the fork with it.
+TEST(Correspondence, PsvsStraightStepSeamMeetsTargets) {
   // A 2 px sideways jump over two rows is measured again on the seam (1.048 mm max before).
-  expectAccuracy(errorsOf(runPsvs({SeamShape::kStraight, SeamStyle::kStepEdge}, false)), "psvs step straight");
+  expectTargets(errorsOf(runPsvs({SeamShape::kStraight, SeamStyle::kStepEdge}, false)), "psvs step straight");
 }
 
 // Erases the edge pixels within `radius` px of the copy's projection of the truth's samples
@@ -272,9 +273,9 @@ TEST(Correspondence, StepSeamEndsAreFollowedOnTheGreyImage) {
   ASSERT_EQ(as_picked.size(), 1u);
   EXPECT_EQ(as_picked[0].correspondence.followed_pixels, 0);
   std::printf("as picked: covers %.1f %%\n", 100 * as_picked[0].error.coverage);
-  // Followed for 17 px, to a stretch where the texture weakens the step below 0.6 of the
-  // seam's contrast: 77 % covered, from 64 %.
-  EXPECT_GE(followed[0].error.coverage, as_picked[0].error.coverage + 0.1);
+  // Followed for 33 px, to a stretch where the texture weakens the step below 0.6 of the
+  // seam's contrast: 89 % covered, from 64 % (77 % with the short line's gate alone).
+  EXPECT_GE(followed[0].error.coverage, as_picked[0].error.coverage + 0.2);
 }
 
 // Three 9 px stretches of the other copy's edge are gone and there are only two seeds: the
@@ -523,7 +524,6 @@ TEST(Correspondence, DISABLED_StereoKnownGaps) {
 
 TEST(Correspondence, DISABLED_PsvsKnownGaps) {
   expectTargets(errorsOf(runPsvs({SeamShape::kSquare, SeamStyle::kDarkLine}, false)), "psvs line square");
-  expectTargets(errorsOf(runPsvs({SeamShape::kStraight, SeamStyle::kStepEdge}, false)), "psvs step straight");
 }
 
 // The propagation grid is reused on a thread and cleared cell by cell: a correspondence run

@@ -45,6 +45,33 @@ TEST(SeamGraph, StraightLineIsOneBranchBetweenTwoEnds) {
   expectContinuous(ordered[0]);
 }
 
+// Canny's 2 px thick edge at a step seam's end: a 2 px side spur 6 px before the end. The
+// spur is pruned and the 6 px beyond it stay the seam's (both went while every end branch
+// under 10 px was pruned); a symmetric fork of two short branches is pruned whole.
+TEST(SeamGraph, ASideSpurNearTheEndKeepsTheEndBeyondIt) {
+  const auto pixels = drawn([](cv::Mat1b& m) {
+    cv::line(m, {100, 20}, {100, 150}, 255, 1, cv::LINE_8);
+    m(27, 101) = 255;
+    m(28, 102) = 255;
+  });
+  const auto ordered = orderSeam(pixels);
+  ASSERT_EQ(ordered.size(), 1u);
+  expectContinuous(ordered[0]);
+  EXPECT_EQ(ordered[0].pixels.front(), cv::Point(100, 20));
+  EXPECT_EQ(ordered[0].pixels.back(), cv::Point(100, 150));
+  for (const cv::Point& p : ordered[0].pixels) EXPECT_EQ(p.x, 100) << "the spur is pruned";
+
+  const auto forked = drawn([](cv::Mat1b& m) {
+    cv::line(m, {100, 30}, {100, 150}, 255, 1, cv::LINE_8);
+    cv::line(m, {100, 30}, {96, 26}, 255, 1, cv::LINE_8);
+    cv::line(m, {100, 30}, {104, 26}, 255, 1, cv::LINE_8);
+  });
+  const auto ordered_fork = orderSeam(forked);
+  ASSERT_EQ(ordered_fork.size(), 1u);
+  EXPECT_EQ(ordered_fork[0].pixels.front().y, 30);  // neither branch of the fork kept
+  EXPECT_EQ(ordered_fork[0].pixels.back(), cv::Point(100, 150));
+}
+
 TEST(SeamGraph, StartHintChoosesTheEnd) {
   const auto pixels = drawn([](cv::Mat1b& m) { cv::line(m, {20, 30}, {170, 120}, 255, 1, cv::LINE_8); });
   SeamOrderOptions options;
