@@ -12,6 +12,7 @@
 #include <span>
 
 #include "rounding.h"
+#include "seampilot/core/seams.h"
 #include "sparse_rows.h"
 
 namespace seampilot {
@@ -1324,6 +1325,66 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
   return added;
 }
 
+// Where Canny loses a step seam for a few rows beside a texture blob, the picked edge can
+// run around the blob and come back (the stereo straight step: 8 px aside over 7 rows, 3-4
+// mm off the seam). Such a detour is a stretch of at most kMaxDetourPx pixels whose ends are
+// closer than 1/2.5 of its length, where the seam runs on in the chord's
+// direction for kDetourApproachPx on both sides (within kMaxDetourTurnDeg): the seam is
+// taken along the chord, where the grey image still has it. Returns whether any was.
+constexpr int kMaxDetourPx = 40;
+constexpr int kDetourRatioNumerator = 5, kDetourRatioDenominator = 2;  // kMinDetourRatio = 2.5
+constexpr int kDetourApproachPx = 10;
+constexpr double kMaxDetourTurnDeg = 20.0;
+bool straightenDetours(std::vector<OrderedPolyline>& ordered) {
+  const double min_cosine = std::cos(kMaxDetourTurnDeg * M_PI / 180.0);
+  auto unit = [](cv::Point from, cv::Point to) {
+    const cv::Point2d d(to - from);
+    const double length = std::hypot(d.x, d.y);
+    return length > 0 ? d / length : cv::Point2d(0, 0);
+  };
+  bool any = false;
+  for (auto& polyline : ordered) {
+    if (polyline.closed) continue;
+    const auto& pixels = polyline.pixels;
+    const int n = static_cast<int>(pixels.size());
+    std::vector<cv::Point> straightened;
+    straightened.reserve(pixels.size());
+    int i = 0;
+    for (; i < n; ++i) {
+      straightened.push_back(pixels[static_cast<size_t>(i)]);
+      if (i < kDetourApproachPx) continue;
+      // The longest detour from i.
+      int detour_end = -1;
+      for (int j = std::min(n - 1 - kDetourApproachPx, i + kMaxDetourPx); j > i + 2; --j) {
+        const cv::Point p = pixels[static_cast<size_t>(i)], q = pixels[static_cast<size_t>(j)];
+        // The ratio first, in integers (most stretches are no detour).
+        const int chord_squared = (q - p).dot(q - p), steps = j - i;
+        if (chord_squared < 4 || kDetourRatioDenominator * kDetourRatioDenominator * steps * steps <
+                                     kDetourRatioNumerator * kDetourRatioNumerator * chord_squared) {
+          continue;
+        }
+        const cv::Point2d chord(q - p);
+        const double chord_length = std::sqrt(static_cast<double>(chord_squared));
+        const cv::Point2d before = unit(pixels[static_cast<size_t>(i - kDetourApproachPx)], p);
+        const cv::Point2d after = unit(q, pixels[static_cast<size_t>(j + kDetourApproachPx)]);
+        const cv::Point2d along = chord / chord_length;
+        if (before.dot(after) >= min_cosine && before.dot(along) >= min_cosine && after.dot(along) >= min_cosine) {
+          detour_end = j;
+          break;
+        }
+      }
+      if (detour_end < 0) continue;
+      const std::vector<cv::Point> chord =
+          rasterizeLine(pixels[static_cast<size_t>(i)], pixels[static_cast<size_t>(detour_end)]);
+      straightened.insert(straightened.end(), chord.begin() + 1, chord.end() - 1);
+      i = detour_end - 1;  // the loop appends the detour's end next
+      any = true;
+    }
+    polyline.pixels = std::move(straightened);
+  }
+  return any;
+}
+
 }  // namespace
 
 Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::vector<cv::Point>& picked_pixels,
@@ -1374,6 +1435,17 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     }
   }
   result.followed_pixels = static_cast<int>(seam_pixels.size() - picked_pixels.size());
+  // The seam's pixels are then the ordered ones (a detour's, and spurs the ordering pruned, gone).
+  if (straightenDetours(ordered)) {
+    seam_pixels.clear();
+    for (const auto& polyline : ordered) {
+      seam_pixels.insert(seam_pixels.end(), polyline.pixels.begin(), polyline.pixels.end());
+    }
+    std::sort(seam_pixels.begin(), seam_pixels.end(),
+              [](const cv::Point& a, const cv::Point& b) { return a.y != b.y ? a.y < b.y : a.x < b.x; });
+    seam_pixels.erase(std::unique(seam_pixels.begin(), seam_pixels.end()), seam_pixels.end());
+    seam_rows = indexPixels(seam_pixels);
+  }
   cv::Point2d centroid(0, 0);
   int min_x = bounds.width, max_x = 0;
   for (const auto& p : seam_pixels) {

@@ -6,6 +6,7 @@
 #include <functional>
 #include <opencv2/imgproc.hpp>
 #include <optional>
+#include <set>
 #include <thread>
 
 #include "scene_fixtures.h"
@@ -311,6 +312,9 @@ TEST(Correspondence, StereoMeetsTargets) {
 TEST(Correspondence, StereoOpenStepSeamsMeetTargets) {
   expectTargets(runStereo(SeamShape::kPolyline, SeamStyle::kStepEdge), "stereo step polyline");
   expectTargets(runStereo(SeamShape::kArc, SeamStyle::kStepEdge), "stereo step arc");
+  // Canny runs around a texture blob 8 px beside the straight seam for 7 rows: the detour is
+  // taken along its chord (0.708 / 3.868 mm before).
+  expectTargets(runStereo(SeamShape::kStraight, SeamStyle::kStepEdge), "stereo step straight");
 }
 
 size_t directlyMeasured(const SeamCorrespondence& correspondence) {
@@ -516,12 +520,51 @@ TEST(Correspondence, UnmatchedCrossingBesideItsNeighboursTakesTheirLine) {
   EXPECT_TRUE(found);
 }
 
-// Cases that do not yet meet the targets (issue 3 stays open for them; the numbers are in
-// docs/performance.md). Run with --gtest_also_run_disabled_tests.
-TEST(Correspondence, DISABLED_StereoKnownGaps) {
-  expectTargets(runStereo(SeamShape::kStraight, SeamStyle::kStepEdge), "stereo step straight");
+// The picked edge leaves the seam for 7 rows and runs around a blob 8 px beside it (as Canny
+// does where the texture weakens a step): the seam is taken along the chord, and every row
+// of the detour is measured on the line.
+TEST(Correspondence, ADetourOfThePickedEdgeIsTakenAlongItsChord) {
+  const cv::Size size(400, 300);
+  auto render = [&](double base, cv::Mat1b& edges) {
+    cv::Mat1f grey(size, 150.0f);
+    edges = cv::Mat1b::zeros(size);
+    for (int v = 50; v <= 250; ++v) {
+      const double c = base + 0.1 * (v - 50);
+      drawDarkLineRow(grey, v, c);
+      edges(v, static_cast<int>(std::lround(c))) = 255;
+    }
+    return grey;
+  };
+  cv::Mat1b reference_edges, other_edges;
+  const cv::Mat1f reference_grey = render(250, reference_edges);
+  const cv::Mat1f other_grey = render(170, other_edges);
+  auto column = [](int v) { return static_cast<int>(std::lround(250 + 0.1 * (v - 50))); };
+  std::vector<cv::Point> seam;
+  for (int v = 50; v <= 140; ++v) seam.emplace_back(column(v), v);
+  // Around the blob: 8 px to the left along row 140, down its side, back along row 147.
+  for (int x = column(140) - 1; x >= column(140) - 8; --x) seam.emplace_back(x, 140);
+  for (int v = 141; v <= 146; ++v) seam.emplace_back(column(140) - 8, v);
+  for (int x = column(140) - 8; x <= column(147); ++x) seam.emplace_back(x, 147);
+  for (int v = 147; v <= 250; ++v) seam.emplace_back(column(v), v);
+  std::sort(seam.begin(), seam.end(), [](cv::Point a, cv::Point b) { return a.y != b.y ? a.y < b.y : a.x < b.x; });
+  seam.erase(std::unique(seam.begin(), seam.end()), seam.end());
+  const RectifiedStereoGeometry geometry = rectifiedPair(200, 150);
+  const auto result = correspondSeam({reference_grey, other_grey, reference_edges, other_edges}, seam, geometry);
+  ASSERT_TRUE(result) << result.message();
+  std::set<int> rows;
+  for (const auto& polyline : result->polylines) {
+    for (const auto& point : polyline) {
+      const double line = 250 + 0.1 * (point.reference.y - 50);
+      EXPECT_NEAR(point.reference.x, line, 0.1) << "row " << point.reference.y;
+      EXPECT_NEAR(point.offset, -80.0, 0.05) << "row " << point.reference.y;
+      rows.insert(static_cast<int>(std::lround(point.reference.y)));
+    }
+  }
+  for (int v = 138; v <= 149; ++v) EXPECT_TRUE(rows.count(v)) << "row " << v << " has no point";
 }
 
+// Cases that do not yet meet the targets (issue 3 stays open for them; the numbers are in
+// docs/performance.md). Run with --gtest_also_run_disabled_tests.
 TEST(Correspondence, DISABLED_PsvsKnownGaps) {
   expectTargets(errorsOf(runPsvs({SeamShape::kSquare, SeamStyle::kDarkLine}, false)), "psvs line square");
 }
