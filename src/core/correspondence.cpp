@@ -1332,7 +1332,7 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
 // direction for kDetourApproachPx on both sides (within kMaxDetourTurnDeg): the seam is
 // taken along the chord, where the grey image still has it. Returns whether any was.
 constexpr int kMaxDetourPx = 40;
-constexpr int kDetourRatioNumerator = 5, kDetourRatioDenominator = 2;  // kMinDetourRatio = 2.5
+constexpr int kDetourRatioNumerator = 5, kDetourRatioDenominator = 2;  // length over chord: 2.5
 constexpr int kDetourApproachPx = 10;
 constexpr double kMaxDetourTurnDeg = 20.0;
 bool straightenDetours(std::vector<OrderedPolyline>& ordered) {
@@ -1349,8 +1349,7 @@ bool straightenDetours(std::vector<OrderedPolyline>& ordered) {
     const int n = static_cast<int>(pixels.size());
     std::vector<cv::Point> straightened;
     straightened.reserve(pixels.size());
-    int i = 0;
-    for (; i < n; ++i) {
+    for (int i = 0; i < n; ++i) {
       straightened.push_back(pixels[static_cast<size_t>(i)]);
       if (i < kDetourApproachPx) continue;
       // The longest detour from i.
@@ -1427,9 +1426,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         followSeamEnds(images.reference_grey, ordered, seam_rows, profile, options.subpixel, options.follow_ends_px);
     if (!extension.empty()) {
       seam_pixels.insert(seam_pixels.end(), extension.begin(), extension.end());
-      std::sort(seam_pixels.begin(), seam_pixels.end(),
-                [](const cv::Point& a, const cv::Point& b) { return a.y != b.y ? a.y < b.y : a.x < b.x; });
-      seam_pixels.erase(std::unique(seam_pixels.begin(), seam_pixels.end()), seam_pixels.end());
+      sortUnique(seam_pixels);
       ordered = orderSeam(seam_pixels, options.order);
       seam_rows = indexPixels(seam_pixels);
     }
@@ -1441,9 +1438,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     for (const auto& polyline : ordered) {
       seam_pixels.insert(seam_pixels.end(), polyline.pixels.begin(), polyline.pixels.end());
     }
-    std::sort(seam_pixels.begin(), seam_pixels.end(),
-              [](const cv::Point& a, const cv::Point& b) { return a.y != b.y ? a.y < b.y : a.x < b.x; });
-    seam_pixels.erase(std::unique(seam_pixels.begin(), seam_pixels.end()), seam_pixels.end());
+    sortUnique(seam_pixels);
     seam_rows = indexPixels(seam_pixels);
   }
   cv::Point2d centroid(0, 0);

@@ -167,10 +167,10 @@ void zhangSuenThin(const cv::Mat& binary, cv::Mat& out) {
   };
   thread_local Scratch scratch;
   auto& image = scratch.image;
-  auto& deletions = scratch.deletions;
-  image.assign(static_cast<std::size_t>((rows + 2) * stride), 0);
   auto& listed = scratch.listed;
   auto& lists = scratch.lists;
+  auto& deletions = scratch.deletions;
+  image.assign(static_cast<std::size_t>((rows + 2) * stride), 0);
   listed.assign(image.size(), 0);
   for (auto& list : lists) list.clear();
   for (int y = 0; y < rows; ++y) {

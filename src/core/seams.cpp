@@ -25,11 +25,6 @@ int chebyshev(cv::Point a, cv::Point b) {
   return std::max(std::abs(a.x - b.x), std::abs(a.y - b.y));
 }
 
-void sortUnique(std::vector<cv::Point>& pixels) {
-  std::sort(pixels.begin(), pixels.end(), rowMajorLess);
-  pixels.erase(std::unique(pixels.begin(), pixels.end()), pixels.end());
-}
-
 // Appends `p` to an 8-connected path, dropping the previous pixel when it only made an L
 // corner (its predecessor already touches `p`): keeps the path 1 px thick. The first pixel is
 // never dropped; a pixel the path returns to (p equal to the one before last) is kept.

@@ -396,7 +396,7 @@ TEST(PipelineOps, ThinIsTheTextbookZhangSuen) {
   cv::ellipse(shapes, {170, 140}, {50, 25}, 30, 0, 360, cv::Scalar(255), 7);
   inputs.push_back(shapes);
   // Widths on either side of the 64-pixel words the thinning works in, a single row and
-  // column, an image that is all foreground, and values other than 255 (any nonzero is set).
+  // column, and an image that is all foreground.
   for (const cv::Size size : {cv::Size(63, 40), cv::Size(64, 40), cv::Size(65, 40), cv::Size(128, 30),
                               cv::Size(129, 30), cv::Size(200, 1), cv::Size(1, 50), cv::Size(7, 3)}) {
     cv::Mat noise(size, CV_8UC1);

@@ -8,6 +8,7 @@
 // may cross other seams.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <memory>
 #include <opencv2/core.hpp>
@@ -21,6 +22,12 @@ namespace seampilot {
 // correspondence.
 inline bool rowMajorLess(const cv::Point& a, const cv::Point& b) {
   return a.y != b.y ? a.y < b.y : a.x < b.x;
+}
+
+// Sorts `pixels` by rowMajorLess and removes the duplicates.
+inline void sortUnique(std::vector<cv::Point>& pixels) {
+  std::sort(pixels.begin(), pixels.end(), rowMajorLess);
+  pixels.erase(std::unique(pixels.begin(), pixels.end()), pixels.end());
 }
 
 // The inline namespace gives this Seam its own mangled name: scene_synth.h declares another
