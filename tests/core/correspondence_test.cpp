@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <functional>
 #include <opencv2/imgproc.hpp>
 #include <optional>
@@ -19,10 +20,26 @@ namespace {
 
 using ::testing::HasSubstr;
 
+// A scene other than the presets the thresholds were measured on: another texture (seed)
+// and another plate placement within the targets' 350-450 mm.
+struct SceneVariant {
+  std::uint64_t texture_seed = 1;
+  std::optional<double> distance_mm, tilt_deg, tilt_axis_deg, spin_deg;
+
+  void applyTo(SceneParameters& scene) const {
+    scene.texture.seed = texture_seed;
+    if (distance_mm) scene.distance_mm = *distance_mm;
+    if (tilt_deg) scene.tilt_deg = *tilt_deg;
+    if (tilt_axis_deg) scene.tilt_axis_deg = *tilt_axis_deg;
+    if (spin_deg) scene.spin_deg = *spin_deg;
+  }
+};
+
 struct PsvsCase {
   SeamShape shape;
   SeamStyle style;
   double l = 0, m = 0;
+  SceneVariant variant = {};
 };
 
 struct Measured {
@@ -46,6 +63,7 @@ std::vector<Measured> runPsvs(const PsvsCase& c, bool click_left_copy, std::stri
   options.scene.style = c.style;
   options.l_mm = c.l;
   options.m_mm = c.m;
+  c.variant.applyTo(options.scene);
   const SynthesizedScene scene = synthesize(options);
   const cv::Mat grey8 = toGrey8(scene.complex);
   cv::Mat1b edges = test::edgesForStyle(grey8, c.style);
@@ -136,7 +154,8 @@ TEST(Correspondence, PsvsWithRefractionTerms) {
 }
 
 std::vector<test::ErrorStats> runStereo(SeamShape shape, SeamStyle style, std::optional<double> spin_deg = {},
-                                        std::vector<SeamCorrespondence>* correspondences = nullptr) {
+                                        std::vector<SeamCorrespondence>* correspondences = nullptr,
+                                        const SceneVariant& variant = {}) {
   std::vector<test::ErrorStats> errors;
   {
     {
@@ -144,6 +163,7 @@ std::vector<test::ErrorStats> runStereo(SeamShape shape, SeamStyle style, std::o
       options.rig = SynthRig::kStereo;
       options.scene.shape = shape;
       options.scene.style = style;
+      variant.applyTo(options.scene);
       if (spin_deg) options.scene.spin_deg = *spin_deg;
       const SynthesizedScene scene = synthesize(options);
       const StereoRectifier rectifier(*scene.stereo);
@@ -567,6 +587,50 @@ TEST(Correspondence, ADetourOfThePickedEdgeIsTakenAlongItsChord) {
 // docs/performance.md). Run with --gtest_also_run_disabled_tests.
 TEST(Correspondence, DISABLED_PsvsKnownGaps) {
   expectTargets(errorsOf(runPsvs({SeamShape::kSquare, SeamStyle::kDarkLine}, false)), "psvs line square");
+}
+
+// Scenes the thresholds were not tuned on (issue 3: "independent scenes of this kind"):
+// five other textures, four of them with the plate elsewhere in 350-450 mm, tilted and the
+// shapes turned otherwise. Every seam shape and style on both rigs; prints one line a seam
+// and the number that meet the targets. A measurement (docs/performance.md), not a gate:
+// run with --gtest_also_run_disabled_tests.
+TEST(Correspondence, DISABLED_IndependentScenesSweep) {
+  const std::vector<SceneVariant> variants = {
+      {2, 360.0, 15.0, 60.0, -20.0}, {3, 440.0, 30.0, -30.0, 35.0}, {4, 380.0, 20.0, 110.0, 3.0},
+      {5, 420.0, 10.0, 0.0, -45.0},  {6, {}, {}, {}, {}},
+  };
+  const std::vector<std::pair<SeamShape, SeamStyle>> cases = {
+      {SeamShape::kStraight, SeamStyle::kDarkLine},  {SeamShape::kArc, SeamStyle::kDarkLine},
+      {SeamShape::kPolyline, SeamStyle::kDarkLine},  {SeamShape::kSquare, SeamStyle::kDarkLine},
+      {SeamShape::kStraight, SeamStyle::kStepEdge},  {SeamShape::kArc, SeamStyle::kStepEdge},
+      {SeamShape::kPolyline, SeamStyle::kStepEdge},  {SeamShape::kSquare, SeamStyle::kStepEdge},
+      {SeamShape::kTJunction, SeamStyle::kDarkLine},
+  };
+  int met = 0, total = 0;
+  auto report = [&](const std::string& label, const std::vector<test::ErrorStats>& errors) {
+    for (const auto& e : errors) {
+      const bool ok = e.count > 30 && e.rms <= 0.3 && e.max <= 1.0 && e.coverage >= 0.95;
+      met += ok ? 1 : 0;
+      ++total;
+      std::printf("sweep %-32s %4zu points, rms %.3f mm, max %.3f mm, covers %5.1f %% %s\n", label.c_str(), e.count,
+                  e.rms, e.max, 100 * e.coverage, ok ? "" : "MISSED");
+    }
+    if (errors.empty()) {
+      ++total;
+      std::printf("sweep %-32s no result MISSED\n", label.c_str());
+    }
+  };
+  for (const auto& variant : variants) {
+    for (const auto& [shape, style] : cases) {
+      const std::string name =
+          "seed " + std::to_string(variant.texture_seed) + " " + toString(style) + " " + toString(shape);
+      std::string failure;
+      report("psvs " + name, errorsOf(runPsvs({shape, style, 0, 0, variant}, false, &failure)));
+      if (shape != SeamShape::kTJunction) report("stereo " + name, runStereo(shape, style, {}, nullptr, variant));
+    }
+  }
+  std::printf("sweep: %d of %d seams meet the targets\n", met, total);
+  EXPECT_EQ(met, total);
 }
 
 // The propagation grid is reused on a thread and cleared cell by cell: a correspondence run
