@@ -165,9 +165,15 @@ namespace {
 // A crossing belongs to the candidate's copy when its offset is within this of the offset
 // propagated to it.
 constexpr double kMaxCrossingInconsistencyPx = 4.0;
-constexpr double kMaxStepShiftPx = 1.5;
-constexpr size_t kMaxGapRows = 10;  // the propagation is seeded again across the other copy's gaps  // a step's row
-                                    // crossing from its edge pixel, across the seam
+constexpr double kMaxStepShiftPx = 1.5;  // a step's row crossing from its edge pixel, across the seam
+// The propagation's allowance for an offset carried unobserved along a row (px per px
+// along the row, at most kMaxUnobservedOffsetPx): the disparity gradient b tan(tilt) / Z
+// of a plate tilted 25 deg at 400 mm is 0.09, twice that with a margin.
+constexpr float kUnobservedOffsetGradient = 0.2F;
+constexpr float kMaxUnobservedOffsetPx = 20.0F;
+constexpr size_t kMaxGapRows = 10;  // the propagation is seeded again across the other copy's gaps
+// Samples along the seam without a measurement after which the recent offsets are stale.
+constexpr size_t kStaleOffsetSamples = 10;
 
 // Sorted columns per row, all rows in one array (rows by their start offsets).
 struct RowColumns {
@@ -1384,6 +1390,69 @@ bool straightenDetours(std::vector<OrderedPolyline>& ordered) {
   return any;
 }
 
+// How alike the plate looks beside a candidate's matches in the two views: the normalized
+// correlation of the texture in two bands along the row, 3-8 px to each side of the seam
+// (past the seam's own profile), 5 rows high, each band's mean removed, pooled over up to
+// kSimilaritySamples matches. Edge offsets alone cannot tell the seam's copy from another
+// edge that runs beside it (the plate's outline, parallel to a straight seam, matches on
+// every row just as well); the plate's texture beside the two can (flat background beside
+// an outline, unrelated texture beside a texture blob). Nothing when the reference's bands
+// have no texture to compare (a flat plate) or too few matches lie inside both images.
+constexpr int kSimilarityNearPx = 3;
+constexpr int kSimilarityFarPx = 8;
+constexpr int kSimilarityHalfRows = 2;
+constexpr size_t kSimilaritySamples = 96;
+constexpr size_t kSimilarityMinSamples = 8;
+constexpr double kSimilarityMinTexture = 1.5;  // grey levels RMS in the reference's bands
+constexpr double kMinSimilarityWeight = 0.05;  // a candidate's weight never falls to zero
+
+double greyAt(const cv::Mat& grey, int x, int y) {
+  return grey.depth() == CV_8U ? static_cast<double>(grey.at<uchar>(y, x)) : static_cast<double>(grey.at<float>(y, x));
+}
+
+std::optional<double> sideTextureSimilarity(const cv::Mat& reference_grey, const cv::Mat& other_grey,
+                                            const std::vector<std::pair<cv::Point, cv::Point>>& matches) {
+  constexpr int kBandWidth = kSimilarityFarPx - kSimilarityNearPx + 1;
+  constexpr int kBandPixels = kBandWidth * (2 * kSimilarityHalfRows + 1);
+  const cv::Rect bounds(0, 0, reference_grey.cols, reference_grey.rows);
+  double sum_ab = 0, sum_aa = 0, sum_bb = 0;
+  size_t used = 0, band_count = 0;
+  std::array<double, kBandPixels> a{}, b{};
+  const size_t samples = std::min(matches.size(), kSimilaritySamples);
+  for (size_t k = 0; k < samples; ++k) {
+    const auto& [ref, other] = matches[k * matches.size() / samples];
+    const cv::Rect span(-kSimilarityFarPx, -kSimilarityHalfRows, 2 * kSimilarityFarPx + 1, 2 * kSimilarityHalfRows + 1);
+    if ((span + ref) != ((span + ref) & bounds) || (span + other) != ((span + other) & bounds)) continue;
+    ++used;
+    for (const int side : {-1, 1}) {
+      double mean_a = 0, mean_b = 0;
+      int n = 0;
+      for (int dy = -kSimilarityHalfRows; dy <= kSimilarityHalfRows; ++dy) {
+        for (int dx = kSimilarityNearPx; dx <= kSimilarityFarPx; ++dx, ++n) {
+          a[static_cast<size_t>(n)] = greyAt(reference_grey, ref.x + side * dx, ref.y + dy);
+          b[static_cast<size_t>(n)] = greyAt(other_grey, other.x + side * dx, other.y + dy);
+          mean_a += a[static_cast<size_t>(n)];
+          mean_b += b[static_cast<size_t>(n)];
+        }
+      }
+      mean_a /= kBandPixels;
+      mean_b /= kBandPixels;
+      for (int i = 0; i < kBandPixels; ++i) {
+        const double da = a[static_cast<size_t>(i)] - mean_a, db = b[static_cast<size_t>(i)] - mean_b;
+        sum_ab += da * db;
+        sum_aa += da * da;
+        sum_bb += db * db;
+      }
+      ++band_count;
+    }
+  }
+  if (used < kSimilarityMinSamples) return std::nullopt;
+  const double reference_rms = std::sqrt(sum_aa / static_cast<double>(band_count * kBandPixels));
+  if (reference_rms < kSimilarityMinTexture) return std::nullopt;
+  if (sum_bb <= 0) return 0.0;
+  return sum_ab / std::sqrt(sum_aa * sum_bb);
+}
+
 }  // namespace
 
 Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::vector<cv::Point>& picked_pixels,
@@ -1580,13 +1649,22 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     ++stamp;  // at most 8 candidates: never wraps
     const uchar reached_mark = static_cast<uchar>(stamp + 1);
     auto& queue = candidate.reached;
+    // Per reached pixel, how far its offset may have drifted unobserved: along a run of the
+    // other view's edge on one row the seam's row crossing is ambiguous and the offset is
+    // only carried along, while the plate's disparity gradient goes on changing it (a
+    // tilted square's far side, 5 px off its near side's offset after the top side).
+    std::vector<float> slack;
+    auto enqueue = [&](cv::Point pixel, double offset, float unobserved) {
+      queue.push_back({pixel, offset});
+      slack.push_back(unobserved);
+    };
     for (size_t k = 0; k < seed_count; ++k) {
       const auto& [ref, other] = pairs[k * pairs.size() / seed_count];
       if (other.x < window_x0 || other.x > window_x1) continue;
       const size_t at = grid_index(other.x, other.y);
       if (grid[at] == reached_mark) continue;
       grid.set(at, reached_mark);
-      queue.push_back({other, static_cast<double>(other.x - ref.x)});
+      enqueue(other, static_cast<double>(other.x - ref.x), 0.0F);
     }
     candidate.seed_count = static_cast<int>(queue.size());
     // 3. Propagation along the other view's connected edge, the offset kept continuous.
@@ -1594,6 +1672,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     auto spread = [&](size_t head) {
       for (; head < queue.size() && queue.size() < max_propagated; ++head) {
         const auto [pixel, offset] = queue[head];
+        const float unobserved = slack[head];
         const size_t centre = grid_index(pixel.x, pixel.y);
         for (const Neighbour& neighbour : neighbours) {
           const auto at = static_cast<size_t>(static_cast<long>(centre) + neighbour.step);
@@ -1604,9 +1683,10 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
           if (ref_row.empty()) continue;
           const int ref_x = nearestColumn(ref_row, x - offset);
           const double new_offset = x - ref_x;
-          if (std::abs(new_offset - offset) > options.propagation_step_px + 1.0) continue;
+          if (std::abs(new_offset - offset) > options.propagation_step_px + 1.0 + unobserved) continue;
           grid.change(at, reached_mark);
-          queue.push_back({{x, y}, new_offset});
+          enqueue({x, y}, new_offset,
+                  neighbour.dy == 0 ? std::min(unobserved + kUnobservedOffsetGradient, kMaxUnobservedOffsetPx) : 0.0F);
         }
       }
     };
@@ -1645,7 +1725,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
               const size_t at = grid_index(x, y);
               if (grid[at] == 0 || grid[at] == reached_mark) continue;
               grid.change(at, reached_mark);
-              queue.push_back({{x, y}, static_cast<double>(x - ref_x)});
+              enqueue({x, y}, static_cast<double>(x - ref_x), 0.0F);
             }
           }
           if (queue.size() == before) continue;
@@ -1823,6 +1903,46 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
       // choice between crossings, so one stray measurement does not pull the next ones off.
       std::array<double, 5> recent_offsets{};
       size_t recent_count = 0;
+      // The steep samples' offsets to the pixel level (their rows' consistent propagated
+      // pixels), seam positions ascending: after more than kStaleOffsetSamples without a
+      // measurement a shallow sample expects the offset interpolated between the nearest of
+      // them on each side, not the recent offsets, which go stale along a side that nothing
+      // measures (a tilted plate's far side was 5 px off them).
+      std::vector<std::pair<size_t, double>> steep_preview;
+      for (size_t i = 0; i < n; ++i) {
+        const ReferenceSample& sample = reference[k][i];
+        if (!sample.on_seam || !sample.steep || !sample.refined) continue;
+        const int index = ordered[k].pixels[i].y - other_edges.first_row;
+        if (index < 0 || index >= static_cast<int>(row_count)) continue;
+        double best_consistency = kMaxCrossingInconsistencyPx, best_offset = 0;
+        bool found = false;
+        for (int j = row_start[static_cast<size_t>(index)]; j < row_start[static_cast<size_t>(index) + 1]; ++j) {
+          const PropagatedPixel& other = propagated[static_cast<size_t>(j)];
+          const double consistency = std::abs(other.x - sample.position.x - other.offset);
+          if (consistency <= best_consistency) {
+            best_consistency = consistency;
+            best_offset = other.x - sample.position.x;
+            found = true;
+          }
+        }
+        if (found) steep_preview.emplace_back(i, best_offset);
+      }
+      auto previewBetween = [&](size_t i) {
+        const auto after = std::lower_bound(steep_preview.begin(), steep_preview.end(), std::make_pair(i, -1e300));
+        const bool closed = ordered[k].closed;
+        if (steep_preview.empty() || (!closed && (after == steep_preview.begin() || after == steep_preview.end()))) {
+          return std::numeric_limits<double>::quiet_NaN();
+        }
+        const auto& next = after != steep_preview.end() ? *after : steep_preview.front();
+        const auto& prev = after != steep_preview.begin() ? *(after - 1) : steep_preview.back();
+        const auto to_next = static_cast<double>((next.first + n - i) % n);
+        const auto from_prev = static_cast<double>((i + n - prev.first) % n);
+        if (to_next + from_prev <= 0 || to_next + from_prev >= static_cast<double>(n)) {
+          return std::numeric_limits<double>::quiet_NaN();
+        }
+        return (prev.second * to_next + next.second * from_prev) / (to_next + from_prev);
+      };
+      std::optional<size_t> last_measured;
       for (size_t i = 0; i < n; ++i) {
         const ReferenceSample& sample = reference[k][i];
         MatchedPoint& point = points[i];
@@ -1840,6 +1960,9 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         }
         if (!sample.steep) {
           if (!sample.row_smoothed || std::abs(sample.normal.x) < min_shallow_sine) continue;
+          if (!last_measured || i - *last_measured > kStaleOffsetSamples) {
+            if (const double between = previewBetween(i); std::isfinite(between)) previous_offset = between;
+          }
           const cv::Point2d tangent(sample.normal.y, -sample.normal.x);
           const auto other = matchShallowCrossing(images.other_grey, geometry, m.role, sample.position, tangent,
                                                   std::isfinite(previous_offset) ? previous_offset : candidate.offset,
@@ -1859,6 +1982,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
           measured[i] = true;
           shallow[i] = true;
           recent_offsets[recent_count++ % recent_offsets.size()] = point.measured_offset;
+          last_measured = i;
           ++m.measured_total;
           continue;
         }
@@ -1904,6 +2028,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         point.interpolated = false;
         measured[i] = true;
         recent_offsets[recent_count++ % recent_offsets.size()] = point.measured_offset;
+        last_measured = i;
         ++m.measured_total;
       }
       m.points.push_back(std::move(points));
@@ -1912,15 +2037,42 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     }
     return m;
   };
+  // A candidate's score: its consistent row matches, weighed by how alike the plate looks
+  // beside them in the two views (sideTextureSimilarity; 1 where there is no texture).
+  auto similarity_weight = [&](const Candidate& candidate) {
+    ViewRole role = roles.front();
+    for (size_t r = 0; r < roles.size(); ++r) {
+      if (candidate.offset >= ranges[r].first && candidate.offset <= ranges[r].second) {
+        role = roles[r];
+        break;
+      }
+    }
+    std::vector<std::pair<cv::Point, cv::Point>> matches;
+    matches.reserve(candidate.reached.size());
+    for (const auto& [pixel, offset] : candidate.reached) {
+      const cv::Point ref(static_cast<int>(std::lround(pixel.x - offset)), pixel.y);
+      const double other_row = geometry.otherRow(role, cv::Point2d(ref), pixel.x);
+      matches.push_back({ref, {pixel.x, static_cast<int>(std::lround(other_row))}});
+    }
+    const auto similarity = sideTextureSimilarity(images.reference_grey, images.other_grey, matches);
+    return similarity ? std::max(*similarity, kMinSimilarityWeight) : 1.0;
+  };
   Measurement chosen;
   const Candidate* chosen_candidate = nullptr;
+  double chosen_score = 0;
   for (const auto& candidate : candidates) {
     if (coverage_score(candidate) < 0.5 * best_coverage) continue;
-    // The first measured candidate is kept even with nothing measured (then refused below).
-    auto m = measure(candidate, chosen_candidate ? std::optional<size_t>(chosen.measured_total) : std::nullopt);
-    if (m && (!chosen_candidate || m->measured_total > chosen.measured_total)) {
+    const double weight = similarity_weight(candidate);
+    // The first measured candidate is kept even with nothing measured (then refused below);
+    // a later one must be able to beat its score.
+    auto m = chosen_candidate ? measure(candidate, static_cast<size_t>(chosen_score / weight))
+                              : measure(candidate, std::nullopt);
+    if (!m) continue;
+    const double score = weight * static_cast<double>(m->measured_total);
+    if (!chosen_candidate || score > chosen_score) {
       chosen = std::move(*m);
       chosen_candidate = &candidate;
+      chosen_score = score;
     }
   }
   result.seed_offset = chosen_candidate->offset;
