@@ -174,6 +174,7 @@ constexpr float kMaxUnobservedOffsetPx = 20.0F;
 constexpr size_t kMaxGapRows = 10;  // the propagation is seeded again across the other copy's gaps
 // Samples along the seam without a measurement after which the recent offsets are stale.
 constexpr size_t kStaleOffsetSamples = 10;
+constexpr double kPsvsMinShallowAngleDeg = 12.0;
 
 // Sorted columns per row, all rows in one array (rows by their start offsets).
 struct RowColumns {
@@ -1759,6 +1760,8 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
 
   const double min_sine = std::sin(options.min_scanline_angle_deg * M_PI / 180.0);
   const double min_shallow_sine = std::sin(options.min_shallow_angle_deg * M_PI / 180.0);
+  const double psvs_min_shallow_sine =
+      std::sin(std::max(options.min_shallow_angle_deg, kPsvsMinShallowAngleDeg) * M_PI / 180.0);
 
   // Reference positions, refined once: across the seam along the scanline where the seam
   // is steep, vertically where it runs along the scanline.
@@ -1942,6 +1945,13 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         }
         return (prev.second * to_next + next.second * from_prev) / (to_next + from_prev);
       };
+      // In a complex image a column profile carries the other view's texture, and a shallow
+      // sample's offset error is the row's error over the slope: the arc's end, 5-10 deg
+      // from the scanlines, was measured 2 px off and extrapolated 14 mm. Where the polyline
+      // has steep matches, the fit takes its offset from them there; where it has none (a
+      // T-junction's bar) the shallow samples are all there is.
+      const double shallow_sine =
+          geometry.sharedImage() && !steep_preview.empty() ? psvs_min_shallow_sine : min_shallow_sine;
       std::optional<size_t> last_measured;
       for (size_t i = 0; i < n; ++i) {
         const ReferenceSample& sample = reference[k][i];
@@ -1959,7 +1969,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
           previous_offset = sorted[used / 2];
         }
         if (!sample.steep) {
-          if (!sample.row_smoothed || std::abs(sample.normal.x) < min_shallow_sine) continue;
+          if (!sample.row_smoothed || std::abs(sample.normal.x) < shallow_sine) continue;
           if (!last_measured || i - *last_measured > kStaleOffsetSamples) {
             if (const double between = previewBetween(i); std::isfinite(between)) previous_offset = between;
           }
