@@ -337,6 +337,21 @@ TEST(Correspondence, StereoOpenStepSeamsMeetTargets) {
   expectTargets(runStereo(SeamShape::kStraight, SeamStyle::kStepEdge), "stereo step straight");
 }
 
+// Two scenes of the sweep below (another texture, another plate placement) where a seed-1
+// rule failed. The straight step seam's copy lost to the plate's outline, which runs beside
+// it and matches on every row as well (153 mm RMS): the texture beside the matches now
+// decides. The tilted dark square's far side is 5 px off its near side's offset: the
+// propagation never reached it and a stale offset took a wrong crossing on the bottom side
+// (2.9 mm RMS, 36 % covered).
+TEST(Correspondence, StereoSeamsOnAnotherPlateMeetTargets) {
+  const SceneVariant other_plate{3, 440.0, 30.0, -30.0, 35.0};
+  expectTargets(runStereo(SeamShape::kStraight, SeamStyle::kStepEdge, {}, nullptr, other_plate),
+                "stereo step straight, texture 3");
+  const SceneVariant tilted_square{4, 380.0, 20.0, 110.0, 3.0};
+  expectTargets(runStereo(SeamShape::kSquare, SeamStyle::kDarkLine, {}, nullptr, tilted_square),
+                "stereo line square, texture 4");
+}
+
 size_t directlyMeasured(const SeamCorrespondence& correspondence) {
   size_t direct = 0;
   for (const auto& polyline : correspondence.polylines)
