@@ -175,6 +175,11 @@ constexpr size_t kMaxGapRows = 10;  // the propagation is seeded again across th
 // Samples along the seam without a measurement after which the recent offsets are stale.
 constexpr size_t kStaleOffsetSamples = 10;
 constexpr double kPsvsMinShallowAngleDeg = 12.0;
+// A step sample whose band contrast (bandContrast, 4-10 px out) is below this share of the
+// seam's median is off the seam.
+constexpr int kBandNearPx = 4;
+constexpr int kBandFarPx = 10;
+constexpr double kMinBandShare = 0.5;
 
 // Sorted columns per row, all rows in one array (rows by their start offsets).
 struct RowColumns {
@@ -793,6 +798,8 @@ struct ReferenceSample {
   // Across the seam at `position`: a step's signed grey-level step (crossContrast), a
   // line's weaker flank gradient (subpixel.h; 0 where no line was found).
   double contrast = 0;
+  // A step's: the same, between the plate's means 4-10 px out on each side (bandContrast).
+  double band_contrast = std::numeric_limits<double>::quiet_NaN();
   bool steep = false;
   bool refined = false;       // steep: the column refined along the row
   bool row_refined = false;   // not steep: the row refined along the column
@@ -958,6 +965,19 @@ double crossContrast(const cv::Mat& grey, const cv::Point2d& position, const cv:
   return sum / 2;
 }
 
+// A step's grey-level step between the plate on its two sides: the means 4-10 px out along
+// `normal` (signed as crossContrast). The seam divides two plates, so this is the plates'
+// difference with the texture partly averaged out; a texture edge the edge detector joined
+// to the seam has texture of the same mean on both sides, however strong its own gradient.
+double bandContrast(const cv::Mat& grey, const cv::Point2d& position, const cv::Point2d& normal) {
+  double sum = 0;
+  for (int d = kBandNearPx; d <= kBandFarPx; ++d) {
+    sum += bilinear(grey, position.x + d * normal.x, position.y + d * normal.y) -
+           bilinear(grey, position.x - d * normal.x, position.y - d * normal.y);
+  }
+  return sum / (kBandFarPx - kBandNearPx + 1);
+}
+
 // A step seam keeps one polarity and about one contrast along its length (the plate's
 // texture varies it by a fraction); the texture edges an edge detector joins to it (hooks
 // at its ends, spurs) do not. Nor does a dark line's skeleton where it runs past the line's
@@ -968,6 +988,16 @@ struct SeamContrast {
   double strength = 0.0;  // the median of polarity * contrast
   bool onSeam(double contrast) const { return !std::isfinite(contrast) || polarity * contrast >= 0.5 * strength; }
 };
+
+// The median of polarity * band_contrast over the samples that have one.
+std::optional<double> medianBandContrast(const std::vector<std::vector<ReferenceSample>>& samples, double polarity) {
+  std::vector<double> bands;
+  for (const auto& polyline : samples)
+    for (const auto& sample : polyline)
+      if (std::isfinite(sample.band_contrast)) bands.push_back(polarity * sample.band_contrast);
+  if (bands.size() < 8) return std::nullopt;
+  return medianOf(bands);
+}
 
 std::optional<SeamContrast> markOffSeamSamples(std::vector<std::vector<ReferenceSample>>& samples) {
   std::vector<double> contrasts;
@@ -982,9 +1012,15 @@ std::optional<SeamContrast> markOffSeamSamples(std::vector<std::vector<Reference
   for (double& c : contrasts) c *= seam.polarity;
   std::nth_element(contrasts.begin(), middle, contrasts.end());
   seam.strength = *middle;
+  const std::optional<double> band = medianBandContrast(samples, seam.polarity);
   for (auto& polyline : samples)
-    for (auto& sample : polyline)
+    for (auto& sample : polyline) {
       if (!seam.onSeam(sample.contrast)) sample.on_seam = false;
+      if (band && *band > 0 && std::isfinite(sample.band_contrast) &&
+          seam.polarity * sample.band_contrast < kMinBandShare * *band) {
+        sample.on_seam = false;
+      }
+    }
   return seam;
 }
 
@@ -1787,6 +1823,9 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         sample.position.y = v->position;
         sample.row_refined = true;
         line_strength = v->strength;
+      }
+      if (profile == SeamProfile::kStep) {
+        sample.band_contrast = bandContrast(images.reference_grey, sample.position, sample.normal);
       }
       sample.contrast = profile == SeamProfile::kStep
                             ? crossContrast(images.reference_grey, sample.position, sample.normal, profile)
