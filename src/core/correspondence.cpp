@@ -1429,7 +1429,7 @@ bool straightenDetours(std::vector<OrderedPolyline>& ordered) {
 
 // How alike the plate looks beside a candidate's matches in the two views: the normalized
 // correlation of the texture in two bands along the row, 3-8 px to each side of the seam
-// (past the seam's own profile), 5 rows high, each band's mean removed, pooled over up to
+// (past the seam's own profile), 3 rows high, each band's mean removed, pooled over up to
 // kSimilaritySamples matches. Edge offsets alone cannot tell the seam's copy from another
 // edge that runs beside it (the plate's outline, parallel to a straight seam, matches on
 // every row just as well); the plate's texture beside the two can (flat background beside
@@ -1437,57 +1437,72 @@ bool straightenDetours(std::vector<OrderedPolyline>& ordered) {
 // have no texture to compare (a flat plate) or too few matches lie inside both images.
 constexpr int kSimilarityNearPx = 3;
 constexpr int kSimilarityFarPx = 8;
-constexpr int kSimilarityHalfRows = 2;
-constexpr size_t kSimilaritySamples = 96;
+constexpr int kSimilarityHalfRows = 1;
+constexpr size_t kSimilaritySamples = 48;
 constexpr size_t kSimilarityMinSamples = 8;
 constexpr double kSimilarityMinTexture = 1.5;  // grey levels RMS in the reference's bands
 constexpr double kMinSimilarityWeight = 0.05;  // a candidate's weight never falls to zero
 
-double greyAt(const cv::Mat& grey, int x, int y) {
-  return grey.depth() == CV_8U ? static_cast<double>(grey.at<uchar>(y, x)) : static_cast<double>(grey.at<float>(y, x));
+// The pooled sums of sideTextureSimilarity over one match's two bands.
+template <typename Pixel>
+void addBandSums(const cv::Mat& reference_grey, const cv::Mat& other_grey, cv::Point ref, cv::Point other,
+                 std::array<double, 3>& sums) {
+  constexpr int kBandPixels = (kSimilarityFarPx - kSimilarityNearPx + 1) * (2 * kSimilarityHalfRows + 1);
+  std::array<double, kBandPixels> a{}, b{};
+  for (const int side : {-1, 1}) {
+    double mean_a = 0, mean_b = 0;
+    size_t n = 0;
+    for (int dy = -kSimilarityHalfRows; dy <= kSimilarityHalfRows; ++dy) {
+      const Pixel* ref_row = reference_grey.ptr<Pixel>(ref.y + dy);
+      const Pixel* other_row = other_grey.ptr<Pixel>(other.y + dy);
+      for (int dx = kSimilarityNearPx; dx <= kSimilarityFarPx; ++dx, ++n) {
+        a[n] = static_cast<double>(ref_row[ref.x + side * dx]);
+        b[n] = static_cast<double>(other_row[other.x + side * dx]);
+        mean_a += a[n];
+        mean_b += b[n];
+      }
+    }
+    mean_a /= kBandPixels;
+    mean_b /= kBandPixels;
+    for (size_t i = 0; i < a.size(); ++i) {
+      const double da = a[i] - mean_a, db = b[i] - mean_b;
+      sums[0] += da * db;
+      sums[1] += da * da;
+      sums[2] += db * db;
+    }
+  }
 }
 
-std::optional<double> sideTextureSimilarity(const cv::Mat& reference_grey, const cv::Mat& other_grey,
-                                            const std::vector<std::pair<cv::Point, cv::Point>>& matches) {
-  constexpr int kBandWidth = kSimilarityFarPx - kSimilarityNearPx + 1;
-  constexpr int kBandPixels = kBandWidth * (2 * kSimilarityHalfRows + 1);
+// `match(k)` gives the k-th of `count` matches (reference pixel, other-view pixel); up to
+// kSimilaritySamples whose bands are inside the image, spread evenly, are compared.
+template <typename MatchAt>
+std::optional<double> sideTextureSimilarity(const cv::Mat& reference_grey, const cv::Mat& other_grey, size_t count,
+                                            const MatchAt& match) {
+  constexpr int kBandPixels = (kSimilarityFarPx - kSimilarityNearPx + 1) * (2 * kSimilarityHalfRows + 1);
   const cv::Rect bounds(0, 0, reference_grey.cols, reference_grey.rows);
-  double sum_ab = 0, sum_aa = 0, sum_bb = 0;
-  size_t used = 0, band_count = 0;
-  std::array<double, kBandPixels> a{}, b{};
-  const size_t samples = std::min(matches.size(), kSimilaritySamples);
-  for (size_t k = 0; k < samples; ++k) {
-    const auto& [ref, other] = matches[k * matches.size() / samples];
-    const cv::Rect span(-kSimilarityFarPx, -kSimilarityHalfRows, 2 * kSimilarityFarPx + 1, 2 * kSimilarityHalfRows + 1);
-    if ((span + ref) != ((span + ref) & bounds) || (span + other) != ((span + other) & bounds)) continue;
-    ++used;
-    for (const int side : {-1, 1}) {
-      double mean_a = 0, mean_b = 0;
-      int n = 0;
-      for (int dy = -kSimilarityHalfRows; dy <= kSimilarityHalfRows; ++dy) {
-        for (int dx = kSimilarityNearPx; dx <= kSimilarityFarPx; ++dx, ++n) {
-          a[static_cast<size_t>(n)] = greyAt(reference_grey, ref.x + side * dx, ref.y + dy);
-          b[static_cast<size_t>(n)] = greyAt(other_grey, other.x + side * dx, other.y + dy);
-          mean_a += a[static_cast<size_t>(n)];
-          mean_b += b[static_cast<size_t>(n)];
-        }
+  const cv::Rect span(-kSimilarityFarPx, -kSimilarityHalfRows, 2 * kSimilarityFarPx + 1, 2 * kSimilarityHalfRows + 1);
+  // One match a slot of count / kSimilaritySamples, the first in it whose bands are inside.
+  std::array<double, 3> sums{0, 0, 0};  // sum ab, aa, bb
+  size_t used = 0;
+  const size_t slots = std::min(count, kSimilaritySamples);
+  for (size_t slot = 0; slot < slots; ++slot) {
+    for (size_t k = slot * count / slots; k < (slot + 1) * count / slots; ++k) {
+      const auto [ref, other] = match(k);
+      if ((span + ref) != ((span + ref) & bounds) || (span + other) != ((span + other) & bounds)) continue;
+      if (reference_grey.depth() == CV_8U) {
+        addBandSums<uchar>(reference_grey, other_grey, ref, other, sums);
+      } else {
+        addBandSums<float>(reference_grey, other_grey, ref, other, sums);
       }
-      mean_a /= kBandPixels;
-      mean_b /= kBandPixels;
-      for (int i = 0; i < kBandPixels; ++i) {
-        const double da = a[static_cast<size_t>(i)] - mean_a, db = b[static_cast<size_t>(i)] - mean_b;
-        sum_ab += da * db;
-        sum_aa += da * da;
-        sum_bb += db * db;
-      }
-      ++band_count;
+      ++used;
+      break;
     }
   }
   if (used < kSimilarityMinSamples) return std::nullopt;
-  const double reference_rms = std::sqrt(sum_aa / static_cast<double>(band_count * kBandPixels));
+  const double reference_rms = std::sqrt(sums[1] / static_cast<double>(2 * used * kBandPixels));
   if (reference_rms < kSimilarityMinTexture) return std::nullopt;
-  if (sum_bb <= 0) return 0.0;
-  return sum_ab / std::sqrt(sum_aa * sum_bb);
+  if (sums[2] <= 0) return 0.0;
+  return sums[0] / std::sqrt(sums[1] * sums[2]);
 }
 
 }  // namespace
@@ -1951,25 +1966,31 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
       // them on each side, not the recent offsets, which go stale along a side that nothing
       // measures (a tilted plate's far side was 5 px off them).
       std::vector<std::pair<size_t, double>> steep_preview;
-      for (size_t i = 0; i < n; ++i) {
-        const ReferenceSample& sample = reference[k][i];
-        if (!sample.on_seam || !sample.steep || !sample.refined) continue;
-        const int index = ordered[k].pixels[i].y - other_edges.first_row;
-        if (index < 0 || index >= static_cast<int>(row_count)) continue;
-        double best_consistency = kMaxCrossingInconsistencyPx, best_offset = 0;
-        bool found = false;
-        for (int j = row_start[static_cast<size_t>(index)]; j < row_start[static_cast<size_t>(index) + 1]; ++j) {
-          const PropagatedPixel& other = propagated[static_cast<size_t>(j)];
-          const double consistency = std::abs(other.x - sample.position.x - other.offset);
-          if (consistency <= best_consistency) {
-            best_consistency = consistency;
-            best_offset = other.x - sample.position.x;
-            found = true;
+      bool previewed = false;
+      auto preview = [&] {
+        previewed = true;
+        for (size_t i = 0; i < n; ++i) {
+          const ReferenceSample& sample = reference[k][i];
+          if (!sample.on_seam || !sample.steep || !sample.refined) continue;
+          const int index = ordered[k].pixels[i].y - other_edges.first_row;
+          if (index < 0 || index >= static_cast<int>(row_count)) continue;
+          double best_consistency = kMaxCrossingInconsistencyPx, best_offset = 0;
+          bool found = false;
+          for (int j = row_start[static_cast<size_t>(index)]; j < row_start[static_cast<size_t>(index) + 1]; ++j) {
+            const PropagatedPixel& other = propagated[static_cast<size_t>(j)];
+            const double consistency = std::abs(other.x - sample.position.x - other.offset);
+            if (consistency <= best_consistency) {
+              best_consistency = consistency;
+              best_offset = other.x - sample.position.x;
+              found = true;
+              if (consistency <= 1.0) break;  // the pixel level is all a preview needs
+            }
           }
+          if (found) steep_preview.emplace_back(i, best_offset);
         }
-        if (found) steep_preview.emplace_back(i, best_offset);
-      }
+      };
       auto previewBetween = [&](size_t i) {
+        if (!previewed) preview();
         const auto after = std::lower_bound(steep_preview.begin(), steep_preview.end(), std::make_pair(i, -1e300));
         const bool closed = ordered[k].closed;
         if (steep_preview.empty() || (!closed && (after == steep_preview.begin() || after == steep_preview.end()))) {
@@ -1989,6 +2010,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
       // from the scanlines, was measured 2 px off and extrapolated 14 mm. Where the polyline
       // has steep matches, the fit takes its offset from them there; where it has none (a
       // T-junction's bar) the shallow samples are all there is.
+      if (geometry.sharedImage()) preview();
       const double shallow_sine =
           geometry.sharedImage() && !steep_preview.empty() ? psvs_min_shallow_sine : min_shallow_sine;
       std::optional<size_t> last_measured;
@@ -2087,7 +2109,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     return m;
   };
   // A candidate's score: its consistent row matches, weighed by how alike the plate looks
-  // beside them in the two views (sideTextureSimilarity; 1 where there is no texture).
+  // beside them in the two views (sideTextureSimilarity).
   auto similarity_weight = [&](const Candidate& candidate) {
     ViewRole role = roles.front();
     for (size_t r = 0; r < roles.size(); ++r) {
@@ -2096,31 +2118,49 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         break;
       }
     }
-    std::vector<std::pair<cv::Point, cv::Point>> matches;
-    matches.reserve(candidate.reached.size());
-    for (const auto& [pixel, offset] : candidate.reached) {
-      const cv::Point ref(static_cast<int>(std::lround(pixel.x - offset)), pixel.y);
-      const double other_row = geometry.otherRow(role, cv::Point2d(ref), pixel.x);
-      matches.push_back({ref, {pixel.x, static_cast<int>(std::lround(other_row))}});
-    }
-    const auto similarity = sideTextureSimilarity(images.reference_grey, images.other_grey, matches);
-    return similarity ? std::max(*similarity, kMinSimilarityWeight) : 1.0;
+    const auto similarity =
+        sideTextureSimilarity(images.reference_grey, images.other_grey, candidate.reached.size(), [&](size_t k) {
+          const auto& [pixel, offset] = candidate.reached[k];
+          const cv::Point ref(static_cast<int>(std::lround(pixel.x - offset)), pixel.y);
+          const double other_row = geometry.otherRow(role, cv::Point2d(ref), pixel.x);
+          return std::pair<cv::Point, cv::Point>(ref, {pixel.x, static_cast<int>(std::lround(other_row))});
+        });
+    return similarity ? std::optional<double>(std::max(*similarity, kMinSimilarityWeight)) : std::nullopt;
   };
   Measurement chosen;
   const Candidate* chosen_candidate = nullptr;
   double chosen_score = 0;
+  // The contenders (coverage at least half the best's) with their weights, the likeliest
+  // first: the first one measured then sets the score the others' upper bounds must beat.
+  std::vector<std::pair<const Candidate*, double>> contenders;
   for (const auto& candidate : candidates) {
-    if (coverage_score(candidate) < 0.5 * best_coverage) continue;
-    const double weight = similarity_weight(candidate);
+    if (coverage_score(candidate) >= 0.5 * best_coverage) contenders.emplace_back(&candidate, 1.0);
+  }
+  if (contenders.size() > 1) {  // a lone contender needs no weight
+    // One that cannot be compared (its matches' bands off the image) is weighed as the
+    // least alike of the others: neither preferred nor dropped for it. None comparable
+    // (a flat plate): all weigh 1.
+    std::vector<std::optional<double>> similarities;
+    double least = 1.0;
+    for (const auto& contender : contenders) {
+      similarities.push_back(similarity_weight(*contender.first));
+      if (similarities.back()) least = std::min(least, *similarities.back());
+    }
+    for (size_t c = 0; c < contenders.size(); ++c) contenders[c].second = similarities[c].value_or(least);
+    std::stable_sort(contenders.begin(), contenders.end(), [&](const auto& a, const auto& b) {
+      return a.second * coverage_score(*a.first) > b.second * coverage_score(*b.first);
+    });
+  }
+  for (const auto& [candidate, weight] : contenders) {
     // The first measured candidate is kept even with nothing measured (then refused below);
     // a later one must be able to beat its score.
-    auto m = chosen_candidate ? measure(candidate, static_cast<size_t>(chosen_score / weight))
-                              : measure(candidate, std::nullopt);
+    auto m = chosen_candidate ? measure(*candidate, static_cast<size_t>(chosen_score / weight))
+                              : measure(*candidate, std::nullopt);
     if (!m) continue;
     const double score = weight * static_cast<double>(m->measured_total);
     if (!chosen_candidate || score > chosen_score) {
       chosen = std::move(*m);
-      chosen_candidate = &candidate;
+      chosen_candidate = candidate;
       chosen_score = score;
     }
   }
