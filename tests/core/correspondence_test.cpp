@@ -352,6 +352,16 @@ TEST(Correspondence, StereoSeamsOnAnotherPlateMeetTargets) {
                 "stereo line square, texture 4");
 }
 
+// A step seam's click picks up texture edges Canny joined to it: their samples have texture
+// of one mean on both sides, and the band contrast 4-10 px out puts them off the seam
+// (0.356 / 2.594 mm before). The seam's coverage there (73 %) is still short of the target:
+// Canny breaks this seam where the texture weakens it (docs/seam-to-path.md, Known limits).
+TEST(Correspondence, TextureEdgesJoinedToAStepSeamAreOffTheSeam) {
+  const SceneVariant texture_6{6, {}, {}, {}, {}};
+  expectAccuracy(runStereo(SeamShape::kPolyline, SeamStyle::kStepEdge, {}, nullptr, texture_6),
+                 "stereo step polyline, texture 6");
+}
+
 size_t directlyMeasured(const SeamCorrespondence& correspondence) {
   size_t direct = 0;
   for (const auto& polyline : correspondence.polylines)
