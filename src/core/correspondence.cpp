@@ -180,6 +180,7 @@ constexpr double kPsvsMinShallowAngleDeg = 12.0;
 constexpr int kBandNearPx = 4;
 constexpr int kBandFarPx = 10;
 constexpr double kMinBandShare = 0.5;
+constexpr double kMaxOffsetJumpPx = 1.0;  // between neighbouring output points (dropOffsetSpikes)
 
 // Sorted columns per row, all rows in one array (rows by their start offsets).
 struct RowColumns {
@@ -1505,6 +1506,41 @@ std::optional<double> sideTextureSimilarity(const cv::Mat& reference_grey, const
   return sums[0] / std::sqrt(sums[1] * sums[2]);
 }
 
+// A fitted point whose offset jumps from its neighbours' along the seam by more than a
+// surface allows (kMaxOffsetJumpPx, plus kUnobservedOffsetGradient per px between them),
+// while they agree with each other, or an open seam's end point that jumps from the two
+// before it: a one-sided fit at a seam's end extrapolated a trend (a T-junction's bar end
+// 2.6 px off its neighbour, 5.8 mm). Such a point is dropped; returns how many were.
+size_t dropOffsetSpikes(std::vector<MatchedPoint>& points, bool closed) {
+  auto allowed = [](const MatchedPoint& a, const MatchedPoint& b) {
+    return kMaxOffsetJumpPx + kUnobservedOffsetGradient * cv::norm(a.reference - b.reference);
+  };
+  auto jumps = [&](const MatchedPoint& a, const MatchedPoint& b) {
+    return std::abs(a.offset - b.offset) > allowed(a, b);
+  };
+  const size_t n = points.size();
+  if (n < 3) return 0;
+  std::vector<unsigned char> spike(n, 0);
+  for (size_t i = 0; i < n; ++i) {
+    const bool at_start = i == 0, at_end = i + 1 == n;
+    if (!closed && (at_start || at_end)) {
+      const MatchedPoint& next = points[at_start ? 1 : n - 2];
+      const MatchedPoint& after = points[at_start ? 2 : n - 3];
+      spike[i] = jumps(points[i], next) && !jumps(next, after) ? 1 : 0;
+      continue;
+    }
+    const MatchedPoint& before = points[(i + n - 1) % n];
+    const MatchedPoint& after = points[(i + 1) % n];
+    spike[i] = jumps(points[i], before) && jumps(points[i], after) && !jumps(before, after) ? 1 : 0;
+  }
+  size_t kept = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (!spike[i]) points[kept++] = points[i];
+  }
+  points.resize(kept);
+  return n - kept;
+}
+
 }  // namespace
 
 Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::vector<cv::Point>& picked_pixels,
@@ -2532,6 +2568,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     } else {
       result.dropped_points += static_cast<int>(n);
     }
+    result.dropped_points += static_cast<int>(dropOffsetSpikes(kept, polyline.closed));
     if (!kept.empty()) result.polylines.push_back(std::move(kept));
   }
   if (measured_total == 0) {

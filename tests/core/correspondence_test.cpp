@@ -352,6 +352,15 @@ TEST(Correspondence, StereoSeamsOnAnotherPlateMeetTargets) {
                 "stereo line square, texture 4");
 }
 
+// On texture 6 the T-junction's bar end was fitted from one side only and extrapolated a
+// trend of its shallow measurements: 2.6 px off its neighbour's offset, 5.8 mm off the seam.
+// A point whose offset jumps from its neighbours' more than a surface allows is dropped.
+TEST(Correspondence, AnOffsetSpikeAtASeamsEndIsDropped) {
+  const SceneVariant texture_6{6, {}, {}, {}, {}};
+  expectTargets(errorsOf(runPsvs({SeamShape::kTJunction, SeamStyle::kDarkLine, 0, 0, texture_6}, false)),
+                "psvs line tjunction, texture 6");
+}
+
 // A step seam's click picks up texture edges Canny joined to it: their samples have texture
 // of one mean on both sides, and the band contrast 4-10 px out puts them off the seam
 // (0.356 / 2.594 mm before). The seam's coverage there (73 %) is still short of the target:
