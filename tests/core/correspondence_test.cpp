@@ -624,15 +624,11 @@ TEST(Correspondence, DISABLED_PsvsKnownGaps) {
 }
 
 // Scenes the thresholds were not tuned on (issue 3: "independent scenes of this kind"):
-// five other textures, four of them with the plate elsewhere in 350-450 mm, tilted and the
-// shapes turned otherwise. Every seam shape and style on both rigs; prints one line a seam
-// and the number that meet the targets. A measurement (docs/performance.md), not a gate:
-// run with --gtest_also_run_disabled_tests.
-TEST(Correspondence, DISABLED_IndependentScenesSweep) {
-  const std::vector<SceneVariant> variants = {
-      {2, 360.0, 15.0, 60.0, -20.0}, {3, 440.0, 30.0, -30.0, 35.0}, {4, 380.0, 20.0, 110.0, 3.0},
-      {5, 420.0, 10.0, 0.0, -45.0},  {6, {}, {}, {}, {}},
-  };
+// other textures, the plate elsewhere in 350-450 mm, tilted and the shapes turned otherwise.
+// Every seam shape and style on both rigs; prints one line a seam and the number that meet
+// the targets. A measurement (docs/performance.md, "Session 12"), not a gate: run with
+// --gtest_also_run_disabled_tests.
+void sweepScenes(const std::vector<SceneVariant>& variants, const char* tag) {
   const std::vector<std::pair<SeamShape, SeamStyle>> cases = {
       {SeamShape::kStraight, SeamStyle::kDarkLine},  {SeamShape::kArc, SeamStyle::kDarkLine},
       {SeamShape::kPolyline, SeamStyle::kDarkLine},  {SeamShape::kSquare, SeamStyle::kDarkLine},
@@ -646,12 +642,12 @@ TEST(Correspondence, DISABLED_IndependentScenesSweep) {
       const bool ok = e.count > 30 && e.rms <= 0.3 && e.max <= 1.0 && e.coverage >= 0.95;
       met += ok ? 1 : 0;
       ++total;
-      std::printf("sweep %-32s %4zu points, rms %.3f mm, max %.3f mm, covers %5.1f %% %s\n", label.c_str(), e.count,
+      std::printf("%s %-32s %4zu points, rms %.3f mm, max %.3f mm, covers %5.1f %% %s\n", tag, label.c_str(), e.count,
                   e.rms, e.max, 100 * e.coverage, ok ? "" : "MISSED");
     }
     if (errors.empty()) {
       ++total;
-      std::printf("sweep %-32s no result MISSED\n", label.c_str());
+      std::printf("%s %-32s no result MISSED\n", tag, label.c_str());
     }
   };
   for (const auto& variant : variants) {
@@ -663,8 +659,28 @@ TEST(Correspondence, DISABLED_IndependentScenesSweep) {
       if (shape != SeamShape::kTJunction) report("stereo " + name, runStereo(shape, style, {}, nullptr, variant));
     }
   }
-  std::printf("sweep: %d of %d seams meet the targets\n", met, total);
+  std::printf("%s: %d of %d seams meet the targets\n", tag, met, total);
   EXPECT_EQ(met, total);
+}
+
+// Seeds 2-6: the scenes session 12's rules were developed on.
+TEST(Correspondence, DISABLED_IndependentScenesSweep) {
+  sweepScenes({{2, 360.0, 15.0, 60.0, -20.0},
+               {3, 440.0, 30.0, -30.0, 35.0},
+               {4, 380.0, 20.0, 110.0, 3.0},
+               {5, 420.0, 10.0, 0.0, -45.0},
+               {6, {}, {}, {}, {}}},
+              "sweep");
+}
+
+// Seeds 7-11: held out, not looked at while developing them.
+TEST(Correspondence, DISABLED_HeldOutScenesSweep) {
+  sweepScenes({{7, 350.0, 25.0, 150.0, 60.0},
+               {8, 450.0, 20.0, -80.0, -10.0},
+               {9, 400.0, 35.0, 45.0, 20.0},
+               {10, 370.0, 12.0, -150.0, -30.0},
+               {11, 430.0, 28.0, 90.0, 15.0}},
+              "held-out");
 }
 
 // The propagation grid is reused on a thread and cleared cell by cell: a correspondence run
