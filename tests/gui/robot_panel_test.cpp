@@ -42,8 +42,9 @@ RobotConnectionSpec simulatorSpec(RobotConnectionSpec::Kind kind = RobotConnecti
 
 void connectPanel(RobotPanel& panel, const RobotConnectionSpec& spec = simulatorSpec()) {
   panel.connectTo(spec);
-  ASSERT_TRUE(waitUntil([&] { return panel.isConnected(); }, 10000)) << panel.statusText().toStdString();
-  ASSERT_TRUE(panel.currentPose());
+  // The first pose can arrive a cycle after the link is up (a loaded machine, a sanitized build).
+  ASSERT_TRUE(waitUntil([&] { return panel.isConnected() && panel.currentPose(); }, 10000))
+      << panel.statusText().toStdString();
 }
 
 bool waitMotion(RobotPanel& panel, int timeout_ms = 20000) {
