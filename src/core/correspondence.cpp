@@ -953,17 +953,23 @@ std::optional<cv::Point2d> matchShallowCrossing(const cv::Mat& other_grey, const
   return std::nullopt;
 }
 
+// The mean grey-level step across `position` along `normal` (the far side minus the near
+// side) at the distances near..far px; NaN off the image.
+double stepAcross(const cv::Mat& grey, const cv::Point2d& position, const cv::Point2d& normal, int near, int far) {
+  double sum = 0;
+  for (int d = near; d <= far; ++d) {
+    sum += bilinear(grey, position.x + d * normal.x, position.y + d * normal.y) -
+           bilinear(grey, position.x - d * normal.x, position.y - d * normal.y);
+  }
+  return sum / (far - near + 1);
+}
+
 // Grey-level step across a step edge at `position` along `normal` (signed: the far side
 // minus the near side, 2-3 px out, past the anti-aliasing and smoothing). NaN off the image
 // and for line profiles.
 double crossContrast(const cv::Mat& grey, const cv::Point2d& position, const cv::Point2d& normal, SeamProfile profile) {
   if (profile != SeamProfile::kStep) return std::numeric_limits<double>::quiet_NaN();
-  double sum = 0;
-  for (double d : {2.0, 3.0}) {
-    sum += bilinear(grey, position.x + d * normal.x, position.y + d * normal.y) -
-           bilinear(grey, position.x - d * normal.x, position.y - d * normal.y);
-  }
-  return sum / 2;
+  return stepAcross(grey, position, normal, 2, 3);
 }
 
 // A step's grey-level step between the plate on its two sides: the means 4-10 px out along
@@ -971,12 +977,7 @@ double crossContrast(const cv::Mat& grey, const cv::Point2d& position, const cv:
 // difference with the texture partly averaged out; a texture edge the edge detector joined
 // to the seam has texture of the same mean on both sides, however strong its own gradient.
 double bandContrast(const cv::Mat& grey, const cv::Point2d& position, const cv::Point2d& normal) {
-  double sum = 0;
-  for (int d = kBandNearPx; d <= kBandFarPx; ++d) {
-    sum += bilinear(grey, position.x + d * normal.x, position.y + d * normal.y) -
-           bilinear(grey, position.x - d * normal.x, position.y - d * normal.y);
-  }
-  return sum / (kBandFarPx - kBandNearPx + 1);
+  return stepAcross(grey, position, normal, kBandNearPx, kBandFarPx);
 }
 
 // A step seam keeps one polarity and about one contrast along its length (the plate's
@@ -1443,13 +1444,13 @@ constexpr size_t kSimilaritySamples = 48;
 constexpr size_t kSimilarityMinSamples = 8;
 constexpr double kSimilarityMinTexture = 1.5;  // grey levels RMS in the reference's bands
 constexpr double kMinSimilarityWeight = 0.05;  // a candidate's weight never falls to zero
+constexpr int kSimilarityBandPixels = (kSimilarityFarPx - kSimilarityNearPx + 1) * (2 * kSimilarityHalfRows + 1);
 
 // The pooled sums of sideTextureSimilarity over one match's two bands.
 template <typename Pixel>
 void addBandSums(const cv::Mat& reference_grey, const cv::Mat& other_grey, cv::Point ref, cv::Point other,
                  std::array<double, 3>& sums) {
-  constexpr int kBandPixels = (kSimilarityFarPx - kSimilarityNearPx + 1) * (2 * kSimilarityHalfRows + 1);
-  std::array<double, kBandPixels> a{}, b{};
+  std::array<double, kSimilarityBandPixels> a{}, b{};
   for (const int side : {-1, 1}) {
     double mean_a = 0, mean_b = 0;
     size_t n = 0;
@@ -1463,8 +1464,8 @@ void addBandSums(const cv::Mat& reference_grey, const cv::Mat& other_grey, cv::P
         mean_b += b[n];
       }
     }
-    mean_a /= kBandPixels;
-    mean_b /= kBandPixels;
+    mean_a /= kSimilarityBandPixels;
+    mean_b /= kSimilarityBandPixels;
     for (size_t i = 0; i < a.size(); ++i) {
       const double da = a[i] - mean_a, db = b[i] - mean_b;
       sums[0] += da * db;
@@ -1479,7 +1480,6 @@ void addBandSums(const cv::Mat& reference_grey, const cv::Mat& other_grey, cv::P
 template <typename MatchAt>
 std::optional<double> sideTextureSimilarity(const cv::Mat& reference_grey, const cv::Mat& other_grey, size_t count,
                                             const MatchAt& match) {
-  constexpr int kBandPixels = (kSimilarityFarPx - kSimilarityNearPx + 1) * (2 * kSimilarityHalfRows + 1);
   const cv::Rect bounds(0, 0, reference_grey.cols, reference_grey.rows);
   const cv::Rect span(-kSimilarityFarPx, -kSimilarityHalfRows, 2 * kSimilarityFarPx + 1, 2 * kSimilarityHalfRows + 1);
   // One match a slot of count / kSimilaritySamples, the first in it whose bands are inside.
@@ -1500,7 +1500,7 @@ std::optional<double> sideTextureSimilarity(const cv::Mat& reference_grey, const
     }
   }
   if (used < kSimilarityMinSamples) return std::nullopt;
-  const double reference_rms = std::sqrt(sums[1] / static_cast<double>(2 * used * kBandPixels));
+  const double reference_rms = std::sqrt(sums[1] / static_cast<double>(2 * used * kSimilarityBandPixels));
   if (reference_rms < kSimilarityMinTexture) return std::nullopt;
   if (sums[2] <= 0) return 0.0;
   return sums[0] / std::sqrt(sums[1] * sums[2]);
@@ -1939,15 +1939,16 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
   // Returns nothing when the candidate cannot measure more than `to_beat` points (when there
   // is one to beat): an upper bound (every shallow sample, and every steep one whose row has
   // a reached pixel passing the consistency test below) is counted before any sub-pixel work.
+  // The view the candidate's offset makes the reference: the first role whose range holds it.
+  auto roleOf = [&](const Candidate& candidate) {
+    for (size_t r = 0; r < roles.size(); ++r) {
+      if (candidate.offset >= ranges[r].first && candidate.offset <= ranges[r].second) return roles[r];
+    }
+    return roles.front();
+  };
   auto measure = [&](const Candidate& candidate, std::optional<size_t> to_beat) -> std::optional<Measurement> {
     Measurement m;
-    m.role = roles.front();
-    for (size_t r = 0; r < roles.size(); ++r) {
-      if (candidate.offset >= ranges[r].first && candidate.offset <= ranges[r].second) {
-        m.role = roles[r];
-        break;
-      }
-    }
+    m.role = roleOf(candidate);
     // The reached pixels grouped by row (one flat array, rows by their start offsets).
     const auto row_count = static_cast<size_t>(other_edges.rowCount());
     std::vector<int> row_start(row_count + 1, 0);
@@ -2147,13 +2148,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
   // A candidate's score: its consistent row matches, weighed by how alike the plate looks
   // beside them in the two views (sideTextureSimilarity).
   auto similarity_weight = [&](const Candidate& candidate) {
-    ViewRole role = roles.front();
-    for (size_t r = 0; r < roles.size(); ++r) {
-      if (candidate.offset >= ranges[r].first && candidate.offset <= ranges[r].second) {
-        role = roles[r];
-        break;
-      }
-    }
+    const ViewRole role = roleOf(candidate);
     const auto similarity =
         sideTextureSimilarity(images.reference_grey, images.other_grey, candidate.reached.size(), [&](size_t k) {
           const auto& [pixel, offset] = candidate.reached[k];

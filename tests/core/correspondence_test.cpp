@@ -211,22 +211,28 @@ std::vector<test::ErrorStats> runStereo(SeamShape shape, SeamStyle style, std::o
   return errors;
 }
 
+// Issue 3's targets (the tests below and the sweeps).
+constexpr size_t kMinPoints = 30;  // more than this
+constexpr double kMaxRmsMm = 0.3;
+constexpr double kMaxErrorMm = 1.0;
+constexpr double kMinCoverage = 0.95;
+
 // Issue 3's accuracy targets: 3D RMS <= 0.3 mm and max <= 1 mm over every output point...
 void expectAccuracy(const std::vector<test::ErrorStats>& errors, const std::string& label) {
   ASSERT_FALSE(errors.empty()) << label;
   for (const auto& e : errors) {
     std::printf("%s: %zu points, rms %.3f mm, max %.3f mm, covers %.1f %%\n", label.c_str(), e.count, e.rms, e.max,
                 100 * e.coverage);
-    EXPECT_GT(e.count, 30u) << label;
-    EXPECT_LE(e.rms, 0.3) << label;
-    EXPECT_LE(e.max, 1.0) << label;
+    EXPECT_GT(e.count, kMinPoints) << label;
+    EXPECT_LE(e.rms, kMaxRmsMm) << label;
+    EXPECT_LE(e.max, kMaxErrorMm) << label;
   }
 }
 
 // ...with the seam covered end to end: 95 % of the true seam has an output point within
 // 1 mm (an open step seam's ends are on the plate's outline, erased 3 px around).
 void expectCovered(const std::vector<test::ErrorStats>& errors, const std::string& label) {
-  for (const auto& e : errors) EXPECT_GE(e.coverage, 0.95) << label;
+  for (const auto& e : errors) EXPECT_GE(e.coverage, kMinCoverage) << label;
 }
 
 void expectTargets(const std::vector<test::ErrorStats>& errors, const std::string& label) {
@@ -363,7 +369,7 @@ TEST(Correspondence, AnOffsetSpikeAtASeamsEndIsDropped) {
 
 // A step seam's click picks up texture edges Canny joined to it: their samples have texture
 // of one mean on both sides, and the band contrast 4-10 px out puts them off the seam
-// (0.356 / 2.594 mm before). The seam's coverage there (73 %) is still short of the target:
+// (0.319 / 2.594 mm without it). The seam's coverage there (73 %) is still short of the target:
 // Canny breaks this seam where the texture weakens it (docs/seam-to-path.md, Known limits).
 TEST(Correspondence, TextureEdgesJoinedToAStepSeamAreOffTheSeam) {
   const SceneVariant texture_6{6, {}, {}, {}, {}};
@@ -639,7 +645,7 @@ void sweepScenes(const std::vector<SceneVariant>& variants, const char* tag) {
   int met = 0, total = 0;
   auto report = [&](const std::string& label, const std::vector<test::ErrorStats>& errors) {
     for (const auto& e : errors) {
-      const bool ok = e.count > 30 && e.rms <= 0.3 && e.max <= 1.0 && e.coverage >= 0.95;
+      const bool ok = e.count > kMinPoints && e.rms <= kMaxRmsMm && e.max <= kMaxErrorMm && e.coverage >= kMinCoverage;
       met += ok ? 1 : 0;
       ++total;
       std::printf("%s %-32s %4zu points, rms %.3f mm, max %.3f mm, covers %5.1f %% %s\n", tag, label.c_str(), e.count,
@@ -654,8 +660,7 @@ void sweepScenes(const std::vector<SceneVariant>& variants, const char* tag) {
     for (const auto& [shape, style] : cases) {
       const std::string name =
           "seed " + std::to_string(variant.texture_seed) + " " + toString(style) + " " + toString(shape);
-      std::string failure;
-      report("psvs " + name, errorsOf(runPsvs({shape, style, 0, 0, variant}, false, &failure)));
+      report("psvs " + name, errorsOf(runPsvs({shape, style, 0, 0, variant}, false)));
       if (shape != SeamShape::kTJunction) report("stereo " + name, runStereo(shape, style, {}, nullptr, variant));
     }
   }
