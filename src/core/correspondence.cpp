@@ -175,11 +175,13 @@ constexpr size_t kMaxGapRows = 10;  // the propagation is seeded again across th
 // Samples along the seam without a measurement after which the recent offsets are stale.
 constexpr size_t kStaleOffsetSamples = 10;
 constexpr double kPsvsMinShallowAngleDeg = 12.0;
-// A step sample whose band contrast (bandContrast, 4-10 px out) is below this share of the
+// A step sample whose band contrast (bandLevel far minus near, 4-10 px out) is below this share of the
 // seam's median is off the seam.
 constexpr int kBandNearPx = 4;
 constexpr int kBandFarPx = 10;
 constexpr double kMinBandShare = 0.5;
+// Two cameras: each band's mean within this share of the seam's step of that side's median.
+constexpr double kMaxSideLevelShare = 0.5;
 constexpr double kMaxOffsetJumpPx = 1.0;  // between neighbouring output points (dropOffsetSpikes)
 
 // Sorted columns per row, all rows in one array (rows by their start offsets).
@@ -799,8 +801,11 @@ struct ReferenceSample {
   // Across the seam at `position`: a step's signed grey-level step (crossContrast), a
   // line's weaker flank gradient (subpixel.h; 0 where no line was found).
   double contrast = 0;
-  // A step's: the same, between the plate's means 4-10 px out on each side (bandContrast).
+  // A step's: the same, between the plate's means 4-10 px out on each side (bandLevel).
   double band_contrast = std::numeric_limits<double>::quiet_NaN();
+  // And the two bands' own means: the near side (-normal) and the far side (+normal).
+  double near_level = std::numeric_limits<double>::quiet_NaN();
+  double far_level = std::numeric_limits<double>::quiet_NaN();
   bool steep = false;
   bool refined = false;       // steep: the column refined along the row
   bool row_refined = false;   // not steep: the row refined along the column
@@ -972,12 +977,17 @@ double crossContrast(const cv::Mat& grey, const cv::Point2d& position, const cv:
   return stepAcross(grey, position, normal, 2, 3);
 }
 
-// A step's grey-level step between the plate on its two sides: the means 4-10 px out along
-// `normal` (signed as crossContrast). The seam divides two plates, so this is the plates'
-// difference with the texture partly averaged out; a texture edge the edge detector joined
-// to the seam has texture of the same mean on both sides, however strong its own gradient.
-double bandContrast(const cv::Mat& grey, const cv::Point2d& position, const cv::Point2d& normal) {
-  return stepAcross(grey, position, normal, kBandNearPx, kBandFarPx);
+// The plate's mean grey level 4-10 px out from `position` along `direction`. Far minus near
+// is a step's grey-level step between the plates on its two sides (the band contrast,
+// signed as crossContrast). The seam divides two plates, so this is the plates' difference
+// with the texture partly averaged out; a texture edge the edge detector joined to the seam
+// has texture of the same mean on both sides, however strong its own gradient.
+double bandLevel(const cv::Mat& grey, const cv::Point2d& position, const cv::Point2d& direction) {
+  double sum = 0;
+  for (int d = kBandNearPx; d <= kBandFarPx; ++d) {
+    sum += bilinear(grey, position.x + d * direction.x, position.y + d * direction.y);
+  }
+  return sum / (kBandFarPx - kBandNearPx + 1);
 }
 
 // A step seam keeps one polarity and about one contrast along its length (the plate's
@@ -1001,7 +1011,14 @@ std::optional<double> medianBandContrast(const std::vector<std::vector<Reference
   return medianOf(bands);
 }
 
-std::optional<SeamContrast> markOffSeamSamples(std::vector<std::vector<ReferenceSample>>& samples) {
+// With two cameras (`separate_views`) each side's band level is also compared with that
+// side's median along the seam: a texture edge joined to the seam beside it has the darker
+// plate on both sides, so its bright side is half a step or more too dark however strong
+// the texture's own contrast (the stereo step polyline of texture 3: 0.530 / 4.156 mm →
+// 0.170 / 0.815). In a complex image each copy's sides also carry the other view, whose
+// levels change along the seam: there the rule dropped true seam samples (session 12).
+std::optional<SeamContrast> markOffSeamSamples(std::vector<std::vector<ReferenceSample>>& samples,
+                                               bool separate_views) {
   std::vector<double> contrasts;
   for (const auto& polyline : samples)
     for (const auto& sample : polyline)
@@ -1015,12 +1032,30 @@ std::optional<SeamContrast> markOffSeamSamples(std::vector<std::vector<Reference
   std::nth_element(contrasts.begin(), middle, contrasts.end());
   seam.strength = *middle;
   const std::optional<double> band = medianBandContrast(samples, seam.polarity);
+  std::optional<std::pair<double, double>> levels;  // the seam's bright and dark sides' medians
+  if (separate_views && band && *band > 0) {
+    std::vector<double> bright, dark;
+    for (const auto& polyline : samples)
+      for (const auto& sample : polyline) {
+        if (!std::isfinite(sample.band_contrast)) continue;
+        bright.push_back(seam.polarity > 0 ? sample.far_level : sample.near_level);
+        dark.push_back(seam.polarity > 0 ? sample.near_level : sample.far_level);
+      }
+    levels = std::pair{medianOf(bright), medianOf(dark)};
+  }
   for (auto& polyline : samples)
     for (auto& sample : polyline) {
       if (!seam.onSeam(sample.contrast)) sample.on_seam = false;
       if (band && *band > 0 && std::isfinite(sample.band_contrast) &&
           seam.polarity * sample.band_contrast < kMinBandShare * *band) {
         sample.on_seam = false;
+      }
+      if (levels && std::isfinite(sample.band_contrast)) {
+        const double bright = seam.polarity > 0 ? sample.far_level : sample.near_level;
+        const double dark = seam.polarity > 0 ? sample.near_level : sample.far_level;
+        if (bright < levels->first - kMaxSideLevelShare * *band || dark > levels->second + kMaxSideLevelShare * *band) {
+          sample.on_seam = false;
+        }
       }
     }
   return seam;
@@ -1876,14 +1911,16 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         line_strength = v->strength;
       }
       if (profile == SeamProfile::kStep) {
-        sample.band_contrast = bandContrast(images.reference_grey, sample.position, sample.normal);
+        sample.near_level = bandLevel(images.reference_grey, sample.position, -sample.normal);
+        sample.far_level = bandLevel(images.reference_grey, sample.position, sample.normal);
+        sample.band_contrast = sample.far_level - sample.near_level;
       }
       sample.contrast = profile == SeamProfile::kStep
                             ? crossContrast(images.reference_grey, sample.position, sample.normal, profile)
                             : line_strength;
     }
   }
-  const auto seam_contrast = markOffSeamSamples(reference);
+  const auto seam_contrast = markOffSeamSamples(reference, !geometry.sharedImage());
   if (seam_contrast) remeasureLateralJumps(images.reference_grey, ordered, reference, *seam_contrast, profile);
   if (seam_contrast && profile == SeamProfile::kStep) trimWeakEnds(ordered, seam_rows, reference, *seam_contrast);
   // Where the seam runs near the scanlines its match is the row error over the slope: the
@@ -2504,11 +2541,19 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         // Canny puts a step's pixel within about a pixel of its gradient peak. An unmatched
         // sample whose row crossing lies farther than that across the seam found another
         // feature in the wide window (the plate's outline 5 px along the row of a step 30
-        // deg from it; 1.6 mm off): no match confirms it, so it is placed on its pixel.
-        if (!measured[i] && profile == SeamProfile::kStep && reference[k][i].refined) {
+        // deg from it; 1.6 mm off): no match confirms it, so it is placed on its pixel. A
+        // shallow sample's column crossing that far (a texture edge 5.5 px down the column at
+        // a step arc's end, 2.3 mm off) is dropped instead: where a step turns shallow Canny's
+        // staircase leaves pixels up to 2 px off it, so the pixel is no better.
+        if (!measured[i] && profile == SeamProfile::kStep) {
           const cv::Point pixel = polyline.pixels[i];
-          if (std::abs((point.reference.x - pixel.x) * reference[k][i].normal.x) > kMaxStepShiftPx) {
+          const cv::Point2d& normal = reference[k][i].normal;
+          if (reference[k][i].refined && std::abs((point.reference.x - pixel.x) * normal.x) > kMaxStepShiftPx) {
             point.reference = cv::Point2d(pixel);
+          }
+          if (reference[k][i].row_refined && std::abs((point.reference.y - pixel.y) * normal.y) > kMaxStepShiftPx) {
+            ++result.dropped_points;
+            continue;
           }
         }
         // An unmatched steep sample between two matched ones a few samples away: its crossing

@@ -377,6 +377,35 @@ TEST(Correspondence, TextureEdgesJoinedToAStepSeamAreOffTheSeam) {
                  "stereo step polyline, texture 6");
 }
 
+// Two cameras: a texture edge joined to a step seam has the darker plate's texture on both
+// sides, so the side that should be the brighter plate is half a step too dark (or the darker
+// side too bright). Stereo step polyline on texture 3, tilted 30 deg: 0.530 / 4.156 mm without
+// the side levels. On texture 2 a hook at a corner: 0.522 / 4.125 mm without them, 0.221 /
+// 1.504 mm with them but without the shallow crossings' rule below. Accuracy only: their
+// coverage (87 and 95 %) is the edge detector's (see the sweep).
+TEST(Correspondence, StepSeamSidesKeepThePlatesLevels) {
+  const SceneVariant texture_3{3, 440.0, 30.0, -30.0, 35.0};
+  expectAccuracy(runStereo(SeamShape::kPolyline, SeamStyle::kStepEdge, {}, nullptr, texture_3),
+                 "stereo step polyline, texture 3");
+  const SceneVariant texture_2{2, 360.0, 15.0, 60.0, -20.0};
+  expectAccuracy(runStereo(SeamShape::kPolyline, SeamStyle::kStepEdge, {}, nullptr, texture_2),
+                 "stereo step polyline, texture 2");
+}
+
+// A shallow step sample whose column crossing lies more than 1.5 px from its edge pixel, with
+// no match to confirm it, found another feature in the window (a texture edge 5.5 px down the
+// column at the end of a step arc): it is dropped. Stereo step arc on texture 6: 0.209 /
+// 2.299 mm when such a crossing is kept, the PSVS one 0.226 / 2.195 mm. Accuracy only (90 and
+// 89 % covered).
+TEST(Correspondence, AShallowStepCrossingFarFromItsPixelIsDropped) {
+  const SceneVariant texture_6{6, {}, {}, {}, {}};
+  expectAccuracy(runStereo(SeamShape::kArc, SeamStyle::kStepEdge, {}, nullptr, texture_6),
+                 "stereo step arc, texture 6");
+  PsvsCase psvs_arc{SeamShape::kArc, SeamStyle::kStepEdge};
+  psvs_arc.variant = texture_6;
+  expectAccuracy(errorsOf(runPsvs(psvs_arc, false)), "psvs step arc, texture 6");
+}
+
 size_t directlyMeasured(const SeamCorrespondence& correspondence) {
   size_t direct = 0;
   for (const auto& polyline : correspondence.polylines)
