@@ -399,6 +399,13 @@ constexpr double kMadGateFactor = 3.0 * 1.4826;
 // window) and residuals within 0.4 px are always kept.
 constexpr double kMinOffsetGatePx = 2.0;
 constexpr double kMinResidualGatePx = 0.4;
+// A window reaching far from the point fitted at (across a gap to a line's matched end)
+// spans more of the offset's trend: its floor grows by the steepest disparity gradient
+// expected, 0.1 px per px (a plate tilted 25 deg at 400 mm with b = 80 mm has 0.09).
+constexpr double kMaxOffsetGradient = 0.05;
+double offsetGateFloor(double reach) {
+  return std::max(kMinOffsetGatePx, kMaxOffsetGradient * reach);
+}
 
 // The shape of a window's positions from their scatter (covariance) matrix: planar when
 // they spread across their main direction (the affine fit in u and v is then determined),
@@ -493,13 +500,14 @@ class WindowSums {
     svo_ += d.y * offset;
     lowest_ = std::min(lowest_, offset);
     highest_ = std::max(highest_, offset);
+    reach2_ = std::max(reach2_, d.x * d.x + d.y * d.y);
   }
 
   // False when the offsets spread too far for every point to be kept (decided() false:
   // the robust fit must run) or when fitOffset would fail (decided() true).
   bool solveAllInliers() {
     decided_ = false;
-    if (n_ == 0 || highest_ - lowest_ > kMinOffsetGatePx) return false;
+    if (n_ == 0 || highest_ - lowest_ > offsetGateFloor(std::sqrt(reach2_))) return false;
     decided_ = true;
     if (n_ == 1) {
       beta_[0] = first_offset_;
@@ -545,6 +553,7 @@ class WindowSums {
   double su_ = 0, sv_ = 0, suu_ = 0, suv_ = 0, svv_ = 0, so_ = 0, suo_ = 0, svo_ = 0;
   double first_offset_ = 0;
   double lowest_ = std::numeric_limits<double>::infinity(), highest_ = -std::numeric_limits<double>::infinity();
+  double reach2_ = 0;  // the largest squared distance of a position from the point fitted at
   bool planar_ = false, decided_ = false;
   double axis_x_ = 1, axis_y_ = 0;
   double inverse_[6] = {0, 0, 0, 0, 0, 0}, beta_[3] = {0, 0, 0};
@@ -671,8 +680,11 @@ LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<
   auto& work = scratch.work;
   inlier.resize(n);
   const auto [lowest, highest] = std::minmax_element(offsets.begin(), offsets.end());
-  if (*highest - *lowest <= kMinOffsetGatePx) {
-    // Every offset is within the gate's 2 px floor of the median: no median needed.
+  double reach2 = 0;
+  for (const auto& p : positions) reach2 = std::max(reach2, (p.x - at.x) * (p.x - at.x) + (p.y - at.y) * (p.y - at.y));
+  const double gate_floor = offsetGateFloor(std::sqrt(reach2));
+  if (*highest - *lowest <= gate_floor) {
+    // Every offset is within the gate's floor of the median: no median needed.
     std::fill(inlier.begin(), inlier.end(), 1);
   } else {
     work.assign(offsets.begin(), offsets.end());
@@ -684,8 +696,8 @@ LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<
     }
     // When the gate reaches the largest deviation every point is in, whatever the MAD is.
     double gate = largest_deviation;
-    if (largest_deviation > kMinOffsetGatePx && !medianAtLeast(work, largest_deviation / kMadGateFactor * (1 + 1e-9))) {
-      gate = std::max(kMinOffsetGatePx, kMadGateFactor * medianOf(work));
+    if (largest_deviation > gate_floor && !medianAtLeast(work, largest_deviation / kMadGateFactor * (1 + 1e-9))) {
+      gate = std::max(gate_floor, kMadGateFactor * medianOf(work));
     }
     for (size_t k = 0; k < n; ++k) inlier[k] = std::abs(offsets[k] - median_offset) <= gate ? 1 : 0;
   }
@@ -1403,6 +1415,42 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
     }
   }
   return added;
+}
+
+// A line's end along a row: the column of the strongest rise out of the line (in
+// `level_sign` * grey, so a dark line's end rises) within kLineEndSearchPx outward of
+// `inside` (a column inside the line), to sub-pixel by a parabola through the gradients,
+// and the rise across it (the mean 2-3 px out minus 2-3 px in). Empty off the image.
+constexpr int kLineEndSearchPx = 8;
+constexpr double kMinLineEndCosine = 0.7;  // the end's direction within 45 deg of the rows
+struct LineEnd {
+  double column = 0;
+  double rise = 0;
+};
+std::optional<LineEnd> lineEndAlongRow(const cv::Mat& grey, int row, double inside, int outward, double level_sign) {
+  const int start = static_cast<int>(std::lround(inside));
+  const int first = std::min(start - 4 * outward, start + (kLineEndSearchPx + 4) * outward);
+  const int last = std::max(start - 4 * outward, start + (kLineEndSearchPx + 4) * outward);
+  if (row < 0 || row >= grey.rows || first < 0 || last >= grey.cols) return std::nullopt;
+  auto value = [&](int j) {  // j px outward of `start`
+    const int x = start + j * outward;
+    return level_sign * (grey.depth() == CV_8U ? grey.at<std::uint8_t>(row, x) : grey.at<float>(row, x));
+  };
+  auto gradient = [&](int j) { return 0.5 * (value(j + 1) - value(j - 1)); };
+  int best = -1;
+  double best_gradient = 0;
+  for (int j = 0; j <= kLineEndSearchPx; ++j) {
+    if (const double g = gradient(j); g > best_gradient) {
+      best_gradient = g;
+      best = j;
+    }
+  }
+  if (best < 0) return std::nullopt;
+  const double before = gradient(best - 1), after = gradient(best + 1);
+  const double denominator = before - 2 * best_gradient + after;
+  const double offset = denominator < 0 ? std::clamp(0.5 * (before - after) / denominator, -0.5, 0.5) : 0.0;
+  const double rise = 0.5 * (value(best + 2) + value(best + 3)) - 0.5 * (value(best - 2) + value(best - 3));
+  return LineEnd{start + (best + offset) * outward, rise};
 }
 
 // Where Canny loses a step seam for a few rows beside a texture blob, the picked edge can
@@ -2238,6 +2286,71 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
   const ViewRole role = chosen.role;
   for (const auto& [pixel, offset] : chosen_candidate->reached) result.other_pixels.push_back(pixel);
   const size_t measured_total = chosen.measured_total;
+
+  // 4b. A line's free end beyond the reach of the fit's extrapolation (a polyline's last
+  // segment within the unmeasured angle of the rows: no row crossing, and in a complex
+  // image no column measurement beside steep matches) is a point feature of its own: the
+  // line stops, and where it stops is measurable along the row in both views (session 13).
+  // Its offset is taken as a measurement there when the other view's line ends within
+  // kLineEndSearchPx outward of where the polyline's nearest measurement's offset puts it,
+  // rising by half to twice as much, and that offset stays within what the surface allows
+  // between them (kMaxOffsetJumpPx plus kUnobservedOffsetGradient per px) and within the
+  // rig's range. The fit then interpolates up to it (its start gate grows with the gap,
+  // offsetGateFloor).
+  if (profile == SeamProfile::kDarkLine || profile == SeamProfile::kBrightLine) {
+    const double level_sign = profile == SeamProfile::kDarkLine ? 1.0 : -1.0;
+    for (size_t k = 0; k < ordered.size(); ++k) {
+      const auto& polyline = ordered[k];
+      const size_t n = polyline.pixels.size();
+      if (polyline.closed || n < 2 * kExtendFitPoints) continue;
+      auto& points = chosen.points[k];
+      auto& measured = chosen.measured[k];
+      for (const bool at_back : {false, true}) {
+        const size_t end = at_back ? n - 1 : 0;
+        const ReferenceSample& sample = reference[k][end];
+        if (measured[end] || !sample.on_seam) continue;
+        // The nearest measurement along the polyline (a polyline without any, a T-junction's
+        // bar, has no offset to look for the other view's end at).
+        const MatchedPoint* nearest = nullptr;
+        for (size_t step = 1; step < n && !nearest; ++step) {
+          const size_t i = at_back ? n - 1 - step : step;
+          if (measured[i]) nearest = &points[i];
+        }
+        if (!nearest) continue;
+        const double distance = cv::norm(nearest->reference - points[end].reference);
+        if (distance <= options.max_extrapolation_px) continue;
+        const cv::Point end_pixel = polyline.pixels[end];
+        const cv::Point2d back(at_back ? polyline.pixels[n - kExtendFitPoints] : polyline.pixels[kExtendFitPoints - 1]);
+        cv::Point2d outward = cv::Point2d(end_pixel) - back;
+        outward /= std::max(1e-9, cv::norm(outward));
+        // Steeper ends are crossed by the rows (measured above), and a row must cross the end.
+        if (std::abs(outward.x) < kMinLineEndCosine || !isFreeEnd(seam_rows, end_pixel, outward)) continue;
+        const int row = static_cast<int>(std::lround(sample.position.y));
+        const int sign = outward.x > 0 ? 1 : -1;
+        const auto reference_end = lineEndAlongRow(images.reference_grey, row, end_pixel.x, sign, level_sign);
+        if (!reference_end || reference_end->rise <= 0) continue;
+        const double predicted = nearest->measured_offset;
+        const double other_inside = end_pixel.x + predicted;
+        const int other_row = static_cast<int>(std::lround(
+            geometry.otherRow(role, cv::Point2d(reference_end->column, row), reference_end->column + predicted)));
+        const auto other_end = lineEndAlongRow(images.other_grey, other_row, other_inside, sign, level_sign);
+        if (!other_end || other_end->rise < 0.5 * reference_end->rise || other_end->rise > 2 * reference_end->rise) {
+          continue;
+        }
+        const double offset = other_end->column - reference_end->column;
+        if (std::abs(offset - predicted) > kMaxOffsetJumpPx + kUnobservedOffsetGradient * distance) continue;
+        const auto [low, high] = geometry.offsetRange(role, points[end].reference);
+        if (offset < low - 1 || offset > high + 1) continue;
+        points[end].measured_offset = offset;
+        points[end].interpolated = false;
+        points[end].other = {points[end].reference.x + offset,
+                             geometry.otherRow(role, points[end].reference, points[end].reference.x + offset)};
+        measured[end] = true;
+        chosen.shallow[k][end] = false;
+        ++result.matched_line_ends;
+      }
+    }
+  }
 
   // 5. Local fit of the offset along the seam.
   for (size_t k = 0; k < ordered.size(); ++k) {

@@ -406,6 +406,37 @@ TEST(Correspondence, AShallowStepCrossingFarFromItsPixelIsDropped) {
   expectAccuracy(errorsOf(runPsvs(psvs_arc, false)), "psvs step arc, texture 6");
 }
 
+// A dark line's last segment 5-10 deg from the rows has no row crossing, and in a complex
+// image beside steep matches no column measurement either: beyond 25 px from the last
+// measurement it was dropped (PSVS polyline on texture 5, 79.9 % covered). Its free end is
+// matched along the row as a point feature, and the fit interpolates up to it.
+TEST(Correspondence, ALinesFreeEndBeyondTheFitsReachIsMatched) {
+  PsvsCase polyline{SeamShape::kPolyline, SeamStyle::kDarkLine};
+  polyline.variant = {5, 420.0, 10.0, 0.0, -45.0};
+  const auto results = runPsvs(polyline, false);
+  ASSERT_EQ(results.size(), 1u);
+  EXPECT_GE(results[0].correspondence.matched_line_ends, 1);
+  expectTargets(errorsOf(results), "psvs line polyline, texture 5");
+}
+
+// Across a gap the offset's trend exceeds the fit's 2 px start gate: the measurements on
+// the gap's far side were taken for outliers (the PSVS arc of texture 7: 80 px within 4 deg
+// of the rows, then 3 measurements 3.7 px off the others, 5.690 mm max and 70 % covered),
+// and so was a line end matched 54 px past a corner (the stereo polyline of texture 7: 3.979
+// mm). The gate's floor grows with the window's reach, 0.05 px per px. These two scenes were
+// in the held-out sweep before session 13 used them here (docs/performance.md).
+TEST(Correspondence, AGapsFarSideKeepsItsMeasurements) {
+  const SceneVariant texture_7{7, 350.0, 25.0, 150.0, 60.0};
+  PsvsCase arc{SeamShape::kArc, SeamStyle::kDarkLine};
+  arc.variant = texture_7;
+  expectTargets(errorsOf(runPsvs(arc, false)), "psvs line arc, texture 7");
+  std::vector<SeamCorrespondence> correspondences;
+  expectTargets(runStereo(SeamShape::kPolyline, SeamStyle::kDarkLine, {}, &correspondences, texture_7),
+                "stereo line polyline, texture 7");
+  ASSERT_EQ(correspondences.size(), 1u);
+  EXPECT_GE(correspondences[0].matched_line_ends, 1);
+}
+
 size_t directlyMeasured(const SeamCorrespondence& correspondence) {
   size_t direct = 0;
   for (const auto& polyline : correspondence.polylines)

@@ -163,6 +163,7 @@ struct SeamCorrespondence {
   int seed_count = 0;
   double seed_offset = 0.0;     // the histogram's peak (px)
   int followed_pixels = 0;      // added to the picked seam past its free ends (follow_ends_px)
+  int matched_line_ends = 0;    // a line's free ends matched as point features (beyond the fit's reach)
   int dropped_points = 0;       // too far from any measurement
   int out_of_range_points = 0;  // fitted offset outside the rig's depth range (not output)
   size_t pointCount() const;
