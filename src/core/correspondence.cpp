@@ -644,7 +644,7 @@ class MomentPrefix {
 };
 
 LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<double>& offsets, cv::Point2d at,
-                   FitScratch& scratch) {
+                   FitScratch& scratch, const std::vector<unsigned char>* anchors = nullptr) {
   LocalFit fit;
   const size_t n = positions.size();
   if (n == 0) return fit;
@@ -652,24 +652,6 @@ LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<
     fit = {offsets[0], 0.1, 0.0, true};
     return fit;
   }
-  cv::Point2d mean(0, 0);
-  for (const auto& p : positions) mean += p;
-  mean /= static_cast<double>(n);
-  double sxx = 0, sxy = 0, syy = 0;
-  for (const auto& p : positions) {
-    const double dx = p.x - mean.x, dy = p.y - mean.y;
-    sxx += dx * dx;
-    sxy += dx * dy;
-    syy += dy * dy;
-  }
-  sxx /= static_cast<double>(n);
-  sxy /= static_cast<double>(n);
-  syy /= static_cast<double>(n);
-  const ScatterShape shape = scatterShape(n, sxx, sxy, syy);
-  const bool planar = shape.planar;
-  const double axis_x = shape.axis_x, axis_y = shape.axis_y;
-  const int parameters = planar ? 3 : 2;
-  // Design rows relative to `at`: (1, du, dv) or (1, along, 0).
   auto& inlier = scratch.inlier;
   auto& x1 = scratch.x1;
   auto& x2 = scratch.x2;
@@ -701,6 +683,38 @@ LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<
     }
     for (size_t k = 0; k < n; ++k) inlier[k] = std::abs(offsets[k] - median_offset) <= gate ? 1 : 0;
   }
+  // A matched line end (step 4b) is checked on its own and starts in.
+  if (anchors != nullptr) {
+    for (size_t k = 0; k < n; ++k) inlier[k] = (*anchors)[k] != 0 ? 1 : inlier[k];
+  }
+  // The model from the starting points' spread: the points the gate left out may be what
+  // spread the window in 2D (a line's matched end beside a straight stretch), and a plane
+  // through the rest alone is not determined across it.
+  cv::Point2d mean(0, 0);
+  size_t starting = 0;
+  for (size_t k = 0; k < n; ++k) {
+    if (!inlier[k]) continue;
+    mean += positions[k];
+    ++starting;
+  }
+  if (starting == 0) return fit;
+  mean /= static_cast<double>(starting);
+  double sxx = 0, sxy = 0, syy = 0;
+  for (size_t k = 0; k < n; ++k) {
+    if (!inlier[k]) continue;
+    const double dx = positions[k].x - mean.x, dy = positions[k].y - mean.y;
+    sxx += dx * dx;
+    sxy += dx * dy;
+    syy += dy * dy;
+  }
+  sxx /= static_cast<double>(starting);
+  sxy /= static_cast<double>(starting);
+  syy /= static_cast<double>(starting);
+  const ScatterShape shape = scatterShape(starting, sxx, sxy, syy);
+  const bool planar = shape.planar;
+  const double axis_x = shape.axis_x, axis_y = shape.axis_y;
+  const int parameters = planar ? 3 : 2;
+  // Design rows relative to `at`: (1, du, dv) or (1, along, 0).
   x1.resize(n);
   x2.resize(n);
   for (size_t k = 0; k < n; ++k) {
@@ -2297,6 +2311,8 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
   // between them (kMaxOffsetJumpPx plus kUnobservedOffsetGradient per px) and within the
   // rig's range. The fit then interpolates up to it (its start gate grows with the gap,
   // offsetGateFloor).
+  std::vector<std::vector<unsigned char>> line_end_anchor(ordered.size());
+  for (size_t k = 0; k < ordered.size(); ++k) line_end_anchor[k].assign(ordered[k].pixels.size(), 0);
   if (profile == SeamProfile::kDarkLine || profile == SeamProfile::kBrightLine) {
     const double level_sign = profile == SeamProfile::kDarkLine ? 1.0 : -1.0;
     for (size_t k = 0; k < ordered.size(); ++k) {
@@ -2346,6 +2362,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         points[end].other = {points[end].reference.x + offset,
                              geometry.otherRow(role, points[end].reference, points[end].reference.x + offset)};
         measured[end] = true;
+        line_end_anchor[k][end] = 1;
         chosen.shallow[k][end] = false;
         ++result.matched_line_ends;
       }
@@ -2356,6 +2373,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
   for (size_t k = 0; k < ordered.size(); ++k) {
     const auto& polyline = ordered[k];
     const size_t n = polyline.pixels.size();
+    const std::vector<unsigned char>& anchored = line_end_anchor[k];
     const std::vector<MatchedPoint>& points = chosen.points[k];
     const std::vector<bool>& measured = chosen.measured[k];
     const std::vector<bool>& shallow = chosen.shallow[k];
@@ -2376,6 +2394,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
     if (!all_index.empty()) {
       std::vector<cv::Point2d> positions;
       std::vector<double> offsets;
+      std::vector<unsigned char> anchors;
       FitScratch fit_scratch;
       const long period = static_cast<long>(n);
       auto index_distance = [&](size_t a, size_t b) {
@@ -2483,17 +2502,19 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         // Outliers possible: the robust fit on the gathered window.
         positions.clear();
         offsets.clear();
+        anchors.clear();
         auto take = [&](long k) {
           const size_t j = index[static_cast<size_t>(((k % m) + m) % m)];
           positions.push_back(points[j].reference);
           offsets.push_back(points[j].measured_offset);
+          anchors.push_back(anchored[j]);
         };
         for (long k = 0; k < reach; ++k) {
           const long forward = start + k, backward = start - 1 - k;
           if (polyline.closed || forward < m) take(forward);
           if ((polyline.closed && 2 * k + 1 < m) || (!polyline.closed && backward >= 0)) take(backward);
         }
-        const LocalFit fit = fitOffset(positions, offsets, at, fit_scratch);
+        const LocalFit fit = fitOffset(positions, offsets, at, fit_scratch, &anchors);
         if (!fit.ok) return std::nullopt;
         return fit;
       };

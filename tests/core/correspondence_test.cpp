@@ -437,6 +437,21 @@ TEST(Correspondence, AGapsFarSideKeepsItsMeasurements) {
   EXPECT_GE(correspondences[0].matched_line_ends, 1);
 }
 
+// A line's matched end 70 px past a corner, 3.9 px of offset from the measurements beyond
+// it (the plate's trend, 0.05 px per px): the fit's start gate took it for an outlier, and
+// the plane through the remaining measurements, all on one straight stretch, was not
+// determined across it: the PSVS polyline of texture 16 was 73.4 / 209.1 mm, its arc 10.3
+// / 37.2 mm, with no error. A matched end now starts in the fit, and the fit's model comes
+// from the measurements it starts from. (Found by the first run of the fresh sweep.)
+TEST(Correspondence, AMatchedLineEndKeepsTheFitDetermined) {
+  const SceneVariant texture_16{16, 370.0, 18.0, 135.0, -35.0};
+  for (const SeamShape shape : {SeamShape::kPolyline, SeamShape::kArc}) {
+    PsvsCase line{shape, SeamStyle::kDarkLine};
+    line.variant = texture_16;
+    expectTargets(errorsOf(runPsvs(line, false)), "psvs line " + toString(shape) + ", texture 16");
+  }
+}
+
 size_t directlyMeasured(const SeamCorrespondence& correspondence) {
   size_t direct = 0;
   for (const auto& polyline : correspondence.polylines)
@@ -738,7 +753,9 @@ TEST(Correspondence, DISABLED_IndependentScenesSweep) {
               "sweep");
 }
 
-// Seeds 7-11: held out, not looked at while developing them.
+// Seeds 7-11: held out while session 12's rules were developed; session 13 also checked its
+// rules' thresholds on them and made two of them a test (AGapsFarSideKeepsItsMeasurements).
+// No longer held out: DISABLED_FreshScenesSweep is.
 TEST(Correspondence, DISABLED_HeldOutScenesSweep) {
   sweepScenes({{7, 350.0, 25.0, 150.0, 60.0},
                {8, 450.0, 20.0, -80.0, -10.0},
@@ -746,6 +763,18 @@ TEST(Correspondence, DISABLED_HeldOutScenesSweep) {
                {10, 370.0, 12.0, -150.0, -30.0},
                {11, 430.0, 28.0, 90.0, 15.0}},
               "held-out");
+}
+
+// Seeds 16-20: first run at 45612a6, after session 13's rules were final and not looked at
+// before: 47 of 90. That run found the garbage AMatchedLineEndKeepsTheFitDetermined fixes,
+// so later figures of this set are no longer of unseen scenes (docs/performance.md).
+TEST(Correspondence, DISABLED_FreshScenesSweep) {
+  sweepScenes({{16, 370.0, 18.0, 135.0, -35.0},
+               {17, 420.0, 24.0, -100.0, 50.0},
+               {18, 395.0, 12.0, 20.0, -70.0},
+               {19, 440.0, 20.0, 70.0, 25.0},
+               {20, 380.0, 28.0, -170.0, -5.0}},
+              "fresh");
 }
 
 // The propagation grid is reused on a thread and cleared cell by cell: a correspondence run
