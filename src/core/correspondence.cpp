@@ -403,6 +403,7 @@ constexpr double kMinResidualGatePx = 0.4;
 // spans more of the offset's trend: its floor grows by the steepest disparity gradient
 // expected, 0.1 px per px (a plate tilted 25 deg at 400 mm with b = 80 mm has 0.09).
 constexpr double kMaxOffsetGradient = 0.05;
+constexpr double kMaxAcrossAxisPx = 4.0;  // a one-sided fit along a line, extrapolated across it
 double offsetGateFloor(double reach) {
   return std::max(kMinOffsetGatePx, kMaxOffsetGradient * reach);
 }
@@ -2589,6 +2590,39 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         if (used_all_of[i] && !all_columns.index.empty()) return {&all_columns, &all_prefix};
         return {&primary_columns, &primary_prefix};  // all_columns is empty when every one is primary
       };
+      // Past an open polyline's last measurement the fit extrapolates from the measurements
+      // at that end. When those lie along one line (the model is affine along it) the fit
+      // knows nothing of the offset's change across that line, so a point more than
+      // kMaxAcrossAxisPx across it is not output: the segment after a corner, where the
+      // last measurements are the steep stretch before it (the PSVS polyline of texture 17:
+      // 3.8 mm 17 px past the corner, the offset's trend across being 0.08 px per px).
+      auto blindExtrapolation = [&](size_t i) {
+        if (polyline.closed) return false;
+        const MeasuredColumns& columns = *columnsFor(i).first;
+        const std::vector<size_t>& index = columns.index;
+        if (index.empty() || (i >= index.front() && i <= index.back())) return false;
+        const size_t count = std::min(index.size(), static_cast<size_t>(options.fit_half_window));
+        const size_t from = i < index.front() ? 0 : index.size() - count;
+        double mean_u = 0, mean_v = 0;
+        for (size_t q = from; q < from + count; ++q) {
+          mean_u += columns.u[q];
+          mean_v += columns.v[q];
+        }
+        mean_u /= static_cast<double>(count);
+        mean_v /= static_cast<double>(count);
+        double sxx = 0, sxy = 0, syy = 0;
+        for (size_t q = from; q < from + count; ++q) {
+          const double du = columns.u[q] - mean_u, dv = columns.v[q] - mean_v;
+          sxx += du * du;
+          sxy += du * dv;
+          syy += dv * dv;
+        }
+        const double c = static_cast<double>(count);
+        const ScatterShape shape = scatterShape(count, sxx / c, sxy / c, syy / c);
+        if (shape.planar) return false;
+        const double du = points[i].reference.x - mean_u, dv = points[i].reference.y - mean_v;
+        return std::abs(du * shape.axis_y - dv * shape.axis_x) > kMaxAcrossAxisPx;
+      };
       // Levels 1.. are the longer windows; their fits are kept for the median's choice.
       int level_count = 1;
       for (long w = 2L * options.fit_half_window; w <= options.fit_max_half_window; w *= 2) ++level_count;
@@ -2651,7 +2685,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         }
         const long nearest = nearest_of[i];
         const bool used_all = used_all_of[i] != 0;
-        if (!short_fits[i]) {
+        if (!short_fits[i] || blindExtrapolation(i)) {
           ++result.dropped_points;
           continue;
         }

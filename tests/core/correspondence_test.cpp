@@ -452,6 +452,20 @@ TEST(Correspondence, AMatchedLineEndKeepsTheFitDetermined) {
   }
 }
 
+// Past an open polyline's last measurement, a fit along the line of those measurements
+// knows nothing of the offset's change across it: points more than 4 px across are not
+// output. PSVS step square on texture 4 (its loop broken at a corner): 1.372 / 3.568 mm
+// with them; PSVS step polyline on texture 3: 0.506 / 1.464 mm. Accuracy only (29 and 43 %
+// covered, the edge detector's).
+TEST(Correspondence, NoExtrapolationAcrossTheLastMeasurementsLine) {
+  PsvsCase square{SeamShape::kSquare, SeamStyle::kStepEdge};
+  square.variant = {4, 380.0, 20.0, 110.0, 3.0};
+  expectAccuracy(errorsOf(runPsvs(square, false)), "psvs step square, texture 4");
+  PsvsCase polyline{SeamShape::kPolyline, SeamStyle::kStepEdge};
+  polyline.variant = {3, 440.0, 30.0, -30.0, 35.0};
+  expectAccuracy(errorsOf(runPsvs(polyline, false)), "psvs step polyline, texture 3");
+}
+
 size_t directlyMeasured(const SeamCorrespondence& correspondence) {
   size_t direct = 0;
   for (const auto& polyline : correspondence.polylines)
