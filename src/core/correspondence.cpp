@@ -2603,6 +2603,9 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         if (index.empty() || (i >= index.front() && i <= index.back())) return false;
         const size_t count = std::min(index.size(), static_cast<size_t>(options.fit_half_window));
         const size_t from = i < index.front() ? 0 : index.size() - count;
+        if (count == 1) {  // a constant: blind every way
+          return cv::norm(points[i].reference - cv::Point2d(columns.u[from], columns.v[from])) > kMaxAcrossAxisPx;
+        }
         double mean_u = 0, mean_v = 0;
         for (size_t q = from; q < from + count; ++q) {
           mean_u += columns.u[q];
