@@ -400,8 +400,8 @@ constexpr double kMadGateFactor = 3.0 * 1.4826;
 constexpr double kMinOffsetGatePx = 2.0;
 constexpr double kMinResidualGatePx = 0.4;
 // A window reaching far from the point fitted at (across a gap to a line's matched end)
-// spans more of the offset's trend: its floor grows by the steepest disparity gradient
-// expected, 0.1 px per px (a plate tilted 25 deg at 400 mm with b = 80 mm has 0.09).
+// spans more of the offset's trend: its floor grows by 0.05 px per px of that reach (a plate
+// tilted 25 deg at 400 mm with b = 80 mm has 0.09; at 0.1 a wrong far measurement got in).
 constexpr double kMaxOffsetGradient = 0.05;
 constexpr double kMaxAcrossAxisPx = 4.0;  // a one-sided fit along a line, extrapolated across it
 double offsetGateFloor(double reach) {
@@ -443,6 +443,34 @@ ScatterShape scatterShape(size_t n, double sxx, double sxy, double syy) {
 }
 ScatterShape scatterShapeFast(size_t n, double sxx, double sxy, double syy) {
   return scatterShapeBy(n, sxx, sxy, syy, [](double a, double b) { return std::sqrt(a * a + b * b); });
+}
+
+// The shape, mean and count of the points `for_each` visits (it calls its argument with each
+// cv::Point2d), in two passes: the mean, then the moments about it.
+struct PointScatter {
+  ScatterShape shape;
+  cv::Point2d mean{0, 0};
+  size_t count = 0;
+};
+template <typename ForEach>
+PointScatter scatterOf(const ForEach& for_each) {
+  PointScatter scatter;
+  for_each([&](const cv::Point2d& p) {
+    scatter.mean += p;
+    ++scatter.count;
+  });
+  if (scatter.count == 0) return scatter;
+  const auto n = static_cast<double>(scatter.count);
+  scatter.mean /= n;
+  double sxx = 0, sxy = 0, syy = 0;
+  for_each([&](const cv::Point2d& p) {
+    const double dx = p.x - scatter.mean.x, dy = p.y - scatter.mean.y;
+    sxx += dx * dx;
+    sxy += dx * dy;
+    syy += dy * dy;
+  });
+  scatter.shape = scatterShape(scatter.count, sxx / n, sxy / n, syy / n);
+  return scatter;
 }
 
 // A window's sums with positions relative to the point fitted at.
@@ -691,27 +719,12 @@ LocalFit fitOffset(const std::vector<cv::Point2d>& positions, const std::vector<
   // The model from the starting points' spread: the points the gate left out may be what
   // spread the window in 2D (a line's matched end beside a straight stretch), and a plane
   // through the rest alone is not determined across it.
-  cv::Point2d mean(0, 0);
-  size_t starting = 0;
-  for (size_t k = 0; k < n; ++k) {
-    if (!inlier[k]) continue;
-    mean += positions[k];
-    ++starting;
-  }
-  if (starting == 0) return fit;
-  mean /= static_cast<double>(starting);
-  double sxx = 0, sxy = 0, syy = 0;
-  for (size_t k = 0; k < n; ++k) {
-    if (!inlier[k]) continue;
-    const double dx = positions[k].x - mean.x, dy = positions[k].y - mean.y;
-    sxx += dx * dx;
-    sxy += dx * dy;
-    syy += dy * dy;
-  }
-  sxx /= static_cast<double>(starting);
-  sxy /= static_cast<double>(starting);
-  syy /= static_cast<double>(starting);
-  const ScatterShape shape = scatterShape(starting, sxx, sxy, syy);
+  const PointScatter starting = scatterOf([&](const auto& visit) {
+    for (size_t k = 0; k < n; ++k)
+      if (inlier[k]) visit(positions[k]);
+  });
+  if (starting.count == 0) return fit;
+  const ScatterShape& shape = starting.shape;
   const bool planar = shape.planar;
   const double axis_x = shape.axis_x, axis_y = shape.axis_y;
   const int parameters = planar ? 3 : 2;
@@ -2606,25 +2619,12 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         if (count == 1) {  // a constant: blind every way
           return cv::norm(points[i].reference - cv::Point2d(columns.u[from], columns.v[from])) > kMaxAcrossAxisPx;
         }
-        double mean_u = 0, mean_v = 0;
-        for (size_t q = from; q < from + count; ++q) {
-          mean_u += columns.u[q];
-          mean_v += columns.v[q];
-        }
-        mean_u /= static_cast<double>(count);
-        mean_v /= static_cast<double>(count);
-        double sxx = 0, sxy = 0, syy = 0;
-        for (size_t q = from; q < from + count; ++q) {
-          const double du = columns.u[q] - mean_u, dv = columns.v[q] - mean_v;
-          sxx += du * du;
-          sxy += du * dv;
-          syy += dv * dv;
-        }
-        const double c = static_cast<double>(count);
-        const ScatterShape shape = scatterShape(count, sxx / c, sxy / c, syy / c);
-        if (shape.planar) return false;
-        const double du = points[i].reference.x - mean_u, dv = points[i].reference.y - mean_v;
-        return std::abs(du * shape.axis_y - dv * shape.axis_x) > kMaxAcrossAxisPx;
+        const PointScatter last = scatterOf([&](const auto& visit) {
+          for (size_t q = from; q < from + count; ++q) visit(cv::Point2d(columns.u[q], columns.v[q]));
+        });
+        if (last.shape.planar) return false;
+        const cv::Point2d d = points[i].reference - last.mean;
+        return std::abs(d.x * last.shape.axis_y - d.y * last.shape.axis_x) > kMaxAcrossAxisPx;
       };
       // Levels 1.. are the longer windows; their fits are kept for the median's choice.
       int level_count = 1;
