@@ -183,6 +183,16 @@ constexpr double kMinBandShare = 0.5;
 // Two cameras: each band's mean within this share of the seam's step of that side's median.
 constexpr double kMaxSideLevelShare = 0.5;
 constexpr double kMaxOffsetJumpPx = 1.0;  // between neighbouring output points (dropOffsetSpikes)
+// The track of the other view's pixels along a polyline (chooseTrack): consecutive choices
+// differ in offset by at most kMaxTrackJumpPx plus kUnobservedOffsetGradient per sample
+// between them (a seam is continuous in 3D, so its offset is along the seam); each px of
+// difference costs kTrackOffsetWeight, a steep sample left without a match kTrackSkipCost
+// (the consistency limit: a consistent match is never dearer than none by itself), and a
+// choice looks back over at most kTrackLookback samples that have candidates.
+constexpr double kMaxTrackJumpPx = 4.0;
+constexpr double kTrackOffsetWeight = 0.25;
+constexpr double kTrackSkipCost = 4.0;
+constexpr size_t kTrackLookback = 40;
 
 // Sorted columns per row, all rows in one array (rows by their start offsets).
 struct RowColumns {
@@ -323,6 +333,75 @@ struct PropagatedPixel {
   int x;
   double offset;
 };
+
+// A steep sample's candidate match: a propagated pixel on its row whose offset is consistent
+// with the offset propagated to it.
+struct TrackOption {
+  size_t sample;       // along the polyline
+  int x;               // the other view's pixel
+  double offset;       // x minus the reference crossing
+  double consistency;  // |offset - the offset propagated to the pixel|
+};
+
+// At most one option a sample, `options` ordered by sample: the chain of least cost
+// (Viterbi), each option's consistency plus kTrackOffsetWeight per px of offset from the
+// chain's previous option, kTrackSkipCost per sample with options left out, and no step
+// beyond kMaxTrackJumpPx + kUnobservedOffsetGradient per sample between two choices. A
+// greedy choice, nearest the last measurements, stayed on whatever it took first: the
+// plate's outline, taken at a polyline's start where both crossed the row, 120 mm off along
+// a whole side (the unseen sweep's stereo step polyline of texture 22), or another edge
+// 19 px away where the copy's edge ended. Returns, for each option, whether it is chosen.
+std::vector<unsigned char> chooseTrack(const std::vector<TrackOption>& options) {
+  const size_t count = options.size();
+  std::vector<unsigned char> chosen(count, 0);
+  if (count == 0) return chosen;
+  // entry_begin[e] .. entry_begin[e + 1]: the options of the e-th sample that has any.
+  std::vector<size_t> entry_begin{0};
+  for (size_t o = 1; o < count; ++o) {
+    if (options[o].sample != options[o - 1].sample) entry_begin.push_back(o);
+  }
+  const size_t entries = entry_begin.size();
+  entry_begin.push_back(count);
+  std::vector<double> cost(count);
+  std::vector<std::ptrdiff_t> previous(count, -1);
+  for (size_t e = 0; e < entries; ++e) {
+    for (size_t b = entry_begin[e]; b < entry_begin[e + 1]; ++b) {
+      double best = kTrackSkipCost * static_cast<double>(e);  // the chain starts here
+      std::ptrdiff_t from = -1;
+      for (size_t back = 1; back <= std::min(e, kTrackLookback); ++back) {
+        const size_t e_from = e - back;
+        const double skipped = kTrackSkipCost * static_cast<double>(back - 1);
+        if (skipped >= best) break;
+        const auto gap = static_cast<double>(options[b].sample - options[entry_begin[e_from]].sample);
+        const double allowance = kMaxTrackJumpPx + kUnobservedOffsetGradient * gap;
+        for (size_t a = entry_begin[e_from]; a < entry_begin[e_from + 1]; ++a) {
+          const double jump = std::abs(options[b].offset - options[a].offset);
+          if (jump > allowance) continue;
+          const double total = cost[a] + kTrackOffsetWeight * jump + skipped;
+          if (total < best) {
+            best = total;
+            from = static_cast<std::ptrdiff_t>(a);
+          }
+        }
+      }
+      cost[b] = options[b].consistency + best;
+      previous[b] = from;
+    }
+  }
+  double best_end = kTrackSkipCost * static_cast<double>(entries);  // nothing chosen
+  std::ptrdiff_t last = -1;
+  for (size_t e = 0; e < entries; ++e) {
+    const double after = kTrackSkipCost * static_cast<double>(entries - 1 - e);
+    for (size_t a = entry_begin[e]; a < entry_begin[e + 1]; ++a) {
+      if (cost[a] + after < best_end) {
+        best_end = cost[a] + after;
+        last = static_cast<std::ptrdiff_t>(a);
+      }
+    }
+  }
+  for (std::ptrdiff_t o = last; o >= 0; o = previous[static_cast<size_t>(o)]) chosen[static_cast<size_t>(o)] = 1;
+  return chosen;
+}
 
 struct LocalFit {
   double offset = 0;
@@ -2163,6 +2242,29 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
       if (geometry.sharedImage()) preview();
       const double shallow_sine =
           geometry.sharedImage() && !steep_preview.empty() ? psvs_min_shallow_sine : min_shallow_sine;
+      // Each steep crossing's other-view pixel: the polyline's most consistent track through
+      // the propagated pixels on their rows whose offsets are consistent with their own
+      // propagated offsets (-1: none).
+      std::vector<int> track_choice(n, -1);
+      {
+        std::vector<TrackOption> track_options;
+        for (size_t i = 0; i < n; ++i) {
+          const ReferenceSample& sample = reference[k][i];
+          if (!sample.on_seam || !sample.steep || !sample.refined) continue;
+          const int index = ordered[k].pixels[i].y - other_edges.first_row;
+          if (index < 0 || index >= static_cast<int>(row_count)) continue;
+          for (int j = row_start[static_cast<size_t>(index)]; j < row_start[static_cast<size_t>(index) + 1]; ++j) {
+            const PropagatedPixel& other = propagated[static_cast<size_t>(j)];
+            const double offset = other.x - sample.position.x;
+            const double consistency = std::abs(offset - other.offset);
+            if (consistency <= kMaxCrossingInconsistencyPx) track_options.push_back({i, other.x, offset, consistency});
+          }
+        }
+        const auto chosen_options = chooseTrack(track_options);
+        for (size_t o = 0; o < track_options.size(); ++o) {
+          if (chosen_options[o]) track_choice[track_options[o].sample] = track_options[o].x;
+        }
+      }
       std::optional<size_t> last_measured;
       for (size_t i = 0; i < n; ++i) {
         const ReferenceSample& sample = reference[k][i];
@@ -2211,29 +2313,11 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         const int row = ordered[k].pixels[i].y;
         const int index = row - other_edges.first_row;
         if (index < 0 || index >= static_cast<int>(row_count)) continue;
-        const int first = row_start[static_cast<size_t>(index)], last = row_start[static_cast<size_t>(index) + 1];
-        if (first == last) continue;
-        // The other-view pixel attributed to this crossing (offset consistent with its own
-        // propagated offset), nearest the previous measurement along the seam.
-        const PropagatedPixel* best = nullptr;
-        double best_score = std::numeric_limits<double>::infinity(), best_consistency = 0;
-        for (int j = first; j < last; ++j) {
-          const PropagatedPixel& other = propagated[static_cast<size_t>(j)];
-          const double offset = other.x - sample.position.x;
-          const double consistency = std::abs(offset - other.offset);
-          double score = consistency;
-          if (std::isfinite(previous_offset)) score += 0.25 * std::abs(offset - previous_offset);
-          if (score < best_score) {
-            best_score = score;
-            best_consistency = consistency;
-            best = &other;
-          }
-        }
-        // Only the crossing's own consistency decides whether it is this seam's copy; the
-        // distance from the recent offsets just ranks the crossings of one row.
-        if (!best || best_consistency > kMaxCrossingInconsistencyPx) continue;
-        double other_row = geometry.otherRow(m.role, sample.position, best->x);
-        auto u_other = refineAtRow(images.other_grey, other_row, best->x, profile, options.subpixel);
+        // The other-view pixel the polyline's track chose for this crossing (chooseTrack).
+        if (track_choice[i] < 0) continue;
+        const int best_x = track_choice[i];
+        double other_row = geometry.otherRow(m.role, sample.position, best_x);
+        auto u_other = refineAtRow(images.other_grey, other_row, best_x, profile, options.subpixel);
         if (u_other) {
           // The other view's row depends on the match when the PSVS has refraction terms:
           // measure again on the corrected row (nothing to redo when it did not move).
@@ -2243,7 +2327,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
             u_other = refineAtRow(images.other_grey, other_row, *u_other, profile, options.subpixel);
           }
         }
-        if (!u_other || std::abs(*u_other - best->x) > 3.0) continue;
+        if (!u_other || std::abs(*u_other - best_x) > 3.0) continue;
         point.measured_offset = *u_other - sample.position.x;
         point.other = {*u_other, other_row};
         point.interpolated = false;

@@ -466,6 +466,24 @@ TEST(Correspondence, NoExtrapolationAcrossTheLastMeasurementsLine) {
   expectAccuracy(errorsOf(runPsvs(polyline, false)), "psvs step polyline, texture 3");
 }
 
+// The other view's pixels along a polyline are chosen as one continuous track (chooseTrack),
+// not each nearest the last few measurements. On texture 22 of the unseen sweep a greedy
+// choice took the plate's outline where it crossed the rows at the polyline's start and
+// stayed on it along the whole side (67.7 / 121.0 mm), and took another edge 19 px of offset
+// away where the copy's edge ended on the arc (7.3 / 25.8 mm). The arc still misses the 1 mm
+// target (1.8 mm, where its copy's edge ends), and both miss the coverage (Canny breaks them).
+TEST(Correspondence, TheMatchesFollowOneContinuousTrack) {
+  const SceneVariant texture22{22, 365.0, 16.0, 160.0, -55.0};
+  expectAccuracy(runStereo(SeamShape::kPolyline, SeamStyle::kStepEdge, {}, nullptr, texture22),
+                 "stereo step polyline, texture 22");
+  const auto arc = runStereo(SeamShape::kArc, SeamStyle::kStepEdge, {}, nullptr, texture22);
+  ASSERT_EQ(arc.size(), 1u);
+  std::printf("stereo step arc, texture 22: %zu points, rms %.3f mm, max %.3f mm\n", arc[0].count, arc[0].rms,
+              arc[0].max);
+  EXPECT_LE(arc[0].rms, kMaxRmsMm);
+  EXPECT_LE(arc[0].max, 2.0);
+}
+
 size_t directlyMeasured(const SeamCorrespondence& correspondence) {
   size_t direct = 0;
   for (const auto& polyline : correspondence.polylines)
@@ -789,6 +807,17 @@ TEST(Correspondence, DISABLED_FreshScenesSweep) {
                {19, 440.0, 20.0, 70.0, 25.0},
                {20, 380.0, 28.0, -170.0, -5.0}},
               "fresh");
+}
+
+// Seeds 21-25: chosen at the start of session 14 and run first before any change of that
+// session (docs/performance.md, "Session 14").
+TEST(Correspondence, DISABLED_UnseenScenesSweep) {
+  sweepScenes({{21, 405.0, 22.0, -45.0, 10.0},
+               {22, 365.0, 16.0, 160.0, -55.0},
+               {23, 445.0, 31.0, 100.0, 40.0},
+               {24, 385.0, 9.0, -120.0, 65.0},
+               {25, 415.0, 26.0, 30.0, -25.0}},
+              "unseen");
 }
 
 // The propagation grid is reused on a thread and cleared cell by cell: a correspondence run
