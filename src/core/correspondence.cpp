@@ -355,49 +355,58 @@ std::vector<unsigned char> chooseTrack(const std::vector<TrackOption>& options) 
   const size_t count = options.size();
   std::vector<unsigned char> chosen(count, 0);
   if (count == 0) return chosen;
-  // entry_begin[e] .. entry_begin[e + 1]: the options of the e-th sample that has any.
-  std::vector<size_t> entry_begin{0};
+  // The chain's cost is kTrackSkipCost per sample with options minus its gain: each choice
+  // gains kTrackSkipCost minus its consistency, less the offset step from its predecessor.
+  // Gains add up along a chain, so the best predecessor is found going back only while an
+  // earlier sample's best gain so far (prefix_best) could still beat it.
+  struct Scratch {
+    std::vector<size_t> entry_begin;  // entry e's options: entry_begin[e] .. entry_begin[e + 1]
+    std::vector<double> gain, prefix_best;
+    std::vector<std::ptrdiff_t> previous;
+  };
+  thread_local Scratch scratch;
+  auto& entry_begin = scratch.entry_begin;
+  auto& gain = scratch.gain;
+  auto& prefix_best = scratch.prefix_best;
+  auto& previous = scratch.previous;
+  entry_begin.assign(1, 0);
   for (size_t o = 1; o < count; ++o) {
     if (options[o].sample != options[o - 1].sample) entry_begin.push_back(o);
   }
   const size_t entries = entry_begin.size();
   entry_begin.push_back(count);
-  std::vector<double> cost(count);
-  std::vector<std::ptrdiff_t> previous(count, -1);
+  gain.assign(count, 0.0);
+  previous.assign(count, -1);
+  prefix_best.assign(entries, 0.0);
+  double best_gain = 0.0;  // nothing chosen
+  std::ptrdiff_t last = -1;
   for (size_t e = 0; e < entries; ++e) {
     for (size_t b = entry_begin[e]; b < entry_begin[e + 1]; ++b) {
-      double best = kTrackSkipCost * static_cast<double>(e);  // the chain starts here
+      double best = 0.0;  // the chain starts here
       std::ptrdiff_t from = -1;
       for (size_t back = 1; back <= std::min(e, kTrackLookback); ++back) {
         const size_t e_from = e - back;
-        const double skipped = kTrackSkipCost * static_cast<double>(back - 1);
-        if (skipped >= best) break;
+        if (prefix_best[e_from] <= best) break;
         const auto gap = static_cast<double>(options[b].sample - options[entry_begin[e_from]].sample);
         const double allowance = kMaxTrackJumpPx + kUnobservedOffsetGradient * gap;
         for (size_t a = entry_begin[e_from]; a < entry_begin[e_from + 1]; ++a) {
           const double jump = std::abs(options[b].offset - options[a].offset);
           if (jump > allowance) continue;
-          const double total = cost[a] + kTrackOffsetWeight * jump + skipped;
-          if (total < best) {
+          const double total = gain[a] - kTrackOffsetWeight * jump;
+          if (total > best) {
             best = total;
             from = static_cast<std::ptrdiff_t>(a);
           }
         }
       }
-      cost[b] = options[b].consistency + best;
+      gain[b] = kTrackSkipCost - options[b].consistency + best;
       previous[b] = from;
-    }
-  }
-  double best_end = kTrackSkipCost * static_cast<double>(entries);  // nothing chosen
-  std::ptrdiff_t last = -1;
-  for (size_t e = 0; e < entries; ++e) {
-    const double after = kTrackSkipCost * static_cast<double>(entries - 1 - e);
-    for (size_t a = entry_begin[e]; a < entry_begin[e + 1]; ++a) {
-      if (cost[a] + after < best_end) {
-        best_end = cost[a] + after;
-        last = static_cast<std::ptrdiff_t>(a);
+      if (gain[b] > best_gain) {
+        best_gain = gain[b];
+        last = static_cast<std::ptrdiff_t>(b);
       }
     }
+    prefix_best[e] = best_gain;  // the best gain of any option up to this sample
   }
   for (std::ptrdiff_t o = last; o >= 0; o = previous[static_cast<size_t>(o)]) chosen[static_cast<size_t>(o)] = 1;
   return chosen;
