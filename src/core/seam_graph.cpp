@@ -137,9 +137,12 @@ SeamGraph buildFromRaster(const Raster& raster) {
   // 2. Walk the chains leaving each node.
   cv::Mat1b visited = cv::Mat1b::zeros(mask.size());
   std::vector<std::pair<int, int>> direct_links;
-  cv::Point neighbours[8];
+  cv::Point neighbours[8];       // of the anchor
+  cv::Point walk_neighbours[8];  // of the walk's current pixel (the anchor's must outlive a walk)
   for (int node = 0; node < static_cast<int>(graph.nodes.size()); ++node) {
-    for (const cv::Point anchor : graph.nodes[static_cast<size_t>(node)].pixels) {
+    // A copy: a walk below can add a node, which may move the node list.
+    const std::vector<cv::Point> anchors = graph.nodes[static_cast<size_t>(node)].pixels;
+    for (const cv::Point anchor : anchors) {
       const int count = orderedNeighbours(raster, anchor.x, anchor.y, neighbours);
       for (int i = 0; i < count; ++i) {
         const cv::Point start = neighbours[i];
@@ -157,12 +160,12 @@ SeamGraph buildFromRaster(const Raster& raster) {
         visited(start.y, start.x) = 255;
         cv::Point current = start;
         while (true) {
-          const int n = orderedNeighbours(raster, current.x, current.y, neighbours);
+          const int n = orderedNeighbours(raster, current.x, current.y, walk_neighbours);
           int end_node = -1;
           cv::Point end_pixel;
           cv::Point next(-1, -1);
           for (int k = 0; k < n; ++k) {
-            const cv::Point q = neighbours[k];
+            const cv::Point q = walk_neighbours[k];
             const int q_node = node_of(q.y, q.x);
             if (q_node >= 0) {
               // Returning to the start node right away is the anchor itself, not a loop.
@@ -181,6 +184,12 @@ SeamGraph buildFromRaster(const Raster& raster) {
             branch.pixels.push_back(end_pixel);
             break;
           }
+          if (next.x < 0 && branch.pixels.size() == 2) {
+            // A redundant corner pixel beside the node (the node's other neighbour next to it
+            // carries the seam on): no branch.
+            branch.pixels.clear();
+            break;
+          }
           if (next.x < 0) {  // a dead end the crossing number missed: make it an end node
             branch.to_node = static_cast<int>(graph.nodes.size());
             graph.nodes.push_back({cv::Point2d(current), {current}, true});
@@ -191,7 +200,7 @@ SeamGraph buildFromRaster(const Raster& raster) {
           branch.pixels.push_back(next);
           current = next;
         }
-        graph.branches.push_back(std::move(branch));
+        if (!branch.pixels.empty()) graph.branches.push_back(std::move(branch));
       }
     }
   }

@@ -45,6 +45,23 @@ TEST(SeamGraph, StraightLineIsOneBranchBetweenTwoEnds) {
   expectContinuous(ordered[0]);
 }
 
+// An end pixel with a redundant corner pixel beside it (both its neighbours touch each
+// other): the walk from the other end takes the diagonal and never visits the corner, and
+// the walk from this end found the corner a dead end. It used to make the corner an end
+// node while iterating over the node list it grew (the held-out PSVS step arc of texture 11:
+// a polyline then jumped 26 px between two pixels, and a point came out 6.6 mm off).
+TEST(SeamGraph, ARedundantCornerAtAnEndIsNoBranch) {
+  const std::vector<cv::Point> pixels = {{9, 1}, {8, 2}, {7, 3}, {6, 4}, {5, 5}, {5, 4}};
+  const SeamGraph graph = buildSeamGraph(pixels);
+  ASSERT_EQ(graph.nodes.size(), 2u);
+  ASSERT_EQ(graph.branches.size(), 1u);
+  const auto ordered = orderSeam(pixels);
+  ASSERT_EQ(ordered.size(), 1u);
+  EXPECT_EQ(ordered[0].pixels.front(), cv::Point(5, 5));
+  EXPECT_EQ(ordered[0].pixels.back(), cv::Point(9, 1));
+  expectContinuous(ordered[0]);
+}
+
 // Canny's 2 px thick edge at a step seam's end: a 2 px side spur 6 px before the end. The
 // spur is pruned and the 6 px beyond it stay the seam's (both went while every end branch
 // under 10 px was pruned); a symmetric fork of two short branches is pruned whole.
