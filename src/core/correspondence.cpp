@@ -2729,6 +2729,19 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         const auto [columns, prefix] = columnsFor(i);
         double low = short_fits[i]->offset - kIntervalSigmas * short_fits[i]->sigma;
         double high = short_fits[i]->offset + kIntervalSigmas * short_fits[i]->sigma;
+        // A point without a measurement of its own, between measurements: the short window's
+        // interval does not bound the longer ones. Its 12 measurements on each side lie at
+        // the gap's two ends, where the texture's error is correlated along the seam, so
+        // its standard error is far too small: on the unseen PSVS square of texture 25 the
+        // top side, measured only at its corners, was fitted 0.41-0.46 px off with a
+        // standard error of 0.04 px, and the window of 48 measurements a side, 0.005 px off,
+        // lay outside that interval.
+        const bool in_gap =
+            nearest_of[i] > 0 && (polyline.closed || (i > columns->index.front() && i < columns->index.back()));
+        if (in_gap) {
+          low = -std::numeric_limits<double>::infinity();
+          high = std::numeric_limits<double>::infinity();
+        }
         levels[i] = 0;
         for (int level = 1; level < level_count; ++level) {
           const std::optional<LocalFit> wider =

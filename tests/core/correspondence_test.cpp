@@ -484,6 +484,19 @@ TEST(Correspondence, TheMatchesFollowOneContinuousTrack) {
   EXPECT_LE(arc[0].max, 2.0);
 }
 
+// A stretch with no measurement of its own between measurements (a PSVS square's
+// near-horizontal side, measured only at its corners) takes the longer windows when they
+// agree with each other, not only when they agree with the short window: the short window's
+// measurements sit at the gap's ends, whose texture error is correlated, so its standard
+// error is far too small. Unseen sweep, texture 25: 0.486 / 1.042 mm, 89.9 % covered before.
+TEST(Correspondence, AGapTakesTheLongerWindows) {
+  PsvsCase square{SeamShape::kSquare, SeamStyle::kDarkLine};
+  square.variant = {25, 415.0, 26.0, 30.0, -25.0};
+  const auto errors = errorsOf(runPsvs(square, false));
+  expectAccuracy(errors, "psvs line square, texture 25");
+  expectCovered(errors, "psvs line square, texture 25");
+}
+
 size_t directlyMeasured(const SeamCorrespondence& correspondence) {
   size_t direct = 0;
   for (const auto& polyline : correspondence.polylines)
