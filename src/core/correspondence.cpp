@@ -2743,10 +2743,29 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
           high = std::numeric_limits<double>::infinity();
         }
         levels[i] = 0;
+        // In a gap, the samples between the measurements around it: a window whose half width
+        // (in measurements) is shorter than that is taken without bounding the longer ones
+        // either (the unseen PSVS dark arc of texture 22: its top, 45 samples without a
+        // measurement, was 0.5 px off at 24 measurements a side and 0.04-0.06 px at 96).
+        long gap_samples = 0;
+        if (in_gap) {
+          const std::vector<size_t>& index = columns->index;
+          const auto m = static_cast<long>(index.size());
+          const long after = std::lower_bound(index.begin(), index.end(), i) - index.begin();
+          const auto next = static_cast<long>(index[static_cast<size_t>(after % m)]);
+          const auto last = static_cast<long>(index[static_cast<size_t>((after - 1 + m) % m)]);
+          const auto period = static_cast<long>(n);
+          gap_samples = ((next - last) % period + period) % period;
+        }
         for (int level = 1; level < level_count; ++level) {
           const std::optional<LocalFit> wider =
               longFitFrom(i, *columns, *prefix, static_cast<long>(options.fit_half_window) << level);
           if (!wider) break;
+          if ((static_cast<long>(options.fit_half_window) << level) < gap_samples) {
+            levels[i] = level;
+            level_fits[i * static_cast<size_t>(level_count) + static_cast<size_t>(level)] = *wider;
+            continue;
+          }
           low = std::max(low, wider->offset - kIntervalSigmas * wider->sigma);
           high = std::min(high, wider->offset + kIntervalSigmas * wider->sigma);
           if (low > high) break;

@@ -488,13 +488,20 @@ TEST(Correspondence, TheMatchesFollowOneContinuousTrack) {
 // near-horizontal side, measured only at its corners) takes the longer windows when they
 // agree with each other, not only when they agree with the short window: the short window's
 // measurements sit at the gap's ends, whose texture error is correlated, so its standard
-// error is far too small. Unseen sweep, texture 25: 0.486 / 1.042 mm, 89.9 % covered before.
+// error is far too small; nor do the windows shorter than the gap. Unseen sweep: the square
+// of texture 25 was 0.486 / 1.042 mm, 89.9 % covered, the arc of texture 22 (its top 45
+// samples without a measurement) 0.363 / 1.146 mm, 89.5 %.
 TEST(Correspondence, AGapTakesTheLongerWindows) {
   PsvsCase square{SeamShape::kSquare, SeamStyle::kDarkLine};
   square.variant = {25, 415.0, 26.0, 30.0, -25.0};
-  const auto errors = errorsOf(runPsvs(square, false));
-  expectAccuracy(errors, "psvs line square, texture 25");
-  expectCovered(errors, "psvs line square, texture 25");
+  PsvsCase arc{SeamShape::kArc, SeamStyle::kDarkLine};
+  arc.variant = {22, 365.0, 16.0, 160.0, -55.0};
+  for (const auto& [c, label] :
+       {std::pair{square, "psvs line square, texture 25"}, std::pair{arc, "psvs line arc, texture 22"}}) {
+    const auto errors = errorsOf(runPsvs(c, false));
+    expectAccuracy(errors, label);
+    expectCovered(errors, label);
+  }
 }
 
 size_t directlyMeasured(const SeamCorrespondence& correspondence) {
