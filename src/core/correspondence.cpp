@@ -2194,41 +2194,42 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
       const size_t n = ordered[k].pixels.size();
       std::vector<MatchedPoint> points(n);
       std::vector<bool> measured(n, false), shallow(n, false);
-      // The offsets of the last few measurements along the seam: their median steers the
-      // choice between crossings, so one stray measurement does not pull the next ones off.
+      // The offsets of the last few measurements along the seam: their median steers a
+      // shallow sample's choice between crossings, so one stray measurement does not pull
+      // the next ones off.
       std::array<double, 5> recent_offsets{};
       size_t recent_count = 0;
-      // The steep samples' offsets to the pixel level (their rows' consistent propagated
-      // pixels), seam positions ascending: after more than kStaleOffsetSamples without a
-      // measurement a shallow sample expects the offset interpolated between the nearest of
-      // them on each side, not the recent offsets, which go stale along a side that nothing
-      // measures (a tilted plate's far side was 5 px off them).
+      // Each steep crossing's other-view pixel: the polyline's most consistent track through
+      // the propagated pixels on their rows whose offsets are consistent with their own
+      // propagated offsets (-1: none).
+      std::vector<int> track_choice(n, -1);
+      // The track's offsets to the pixel level, seam positions ascending: after more than
+      // kStaleOffsetSamples without a measurement a shallow sample expects the offset
+      // interpolated between the nearest of them on each side, not the recent offsets, which
+      // go stale along a side that nothing measures (a tilted plate's far side was 5 px off).
       std::vector<std::pair<size_t, double>> steep_preview;
-      bool previewed = false;
-      auto preview = [&] {
-        previewed = true;
+      {
+        std::vector<TrackOption> track_options;
         for (size_t i = 0; i < n; ++i) {
           const ReferenceSample& sample = reference[k][i];
           if (!sample.on_seam || !sample.steep || !sample.refined) continue;
           const int index = ordered[k].pixels[i].y - other_edges.first_row;
           if (index < 0 || index >= static_cast<int>(row_count)) continue;
-          double best_consistency = kMaxCrossingInconsistencyPx, best_offset = 0;
-          bool found = false;
           for (int j = row_start[static_cast<size_t>(index)]; j < row_start[static_cast<size_t>(index) + 1]; ++j) {
             const PropagatedPixel& other = propagated[static_cast<size_t>(j)];
-            const double consistency = std::abs(other.x - sample.position.x - other.offset);
-            if (consistency <= best_consistency) {
-              best_consistency = consistency;
-              best_offset = other.x - sample.position.x;
-              found = true;
-              if (consistency <= 1.0) break;  // the pixel level is all a preview needs
-            }
+            const double offset = other.x - sample.position.x;
+            const double consistency = std::abs(offset - other.offset);
+            if (consistency <= kMaxCrossingInconsistencyPx) track_options.push_back({i, other.x, offset, consistency});
           }
-          if (found) steep_preview.emplace_back(i, best_offset);
         }
-      };
+        const auto chosen_options = chooseTrack(track_options);
+        for (size_t o = 0; o < track_options.size(); ++o) {
+          if (!chosen_options[o]) continue;
+          track_choice[track_options[o].sample] = track_options[o].x;
+          steep_preview.emplace_back(track_options[o].sample, track_options[o].offset);
+        }
+      }
       auto previewBetween = [&](size_t i) {
-        if (!previewed) preview();
         const auto after = std::lower_bound(steep_preview.begin(), steep_preview.end(), std::make_pair(i, -1e300));
         const bool closed = ordered[k].closed;
         if (steep_preview.empty() || (!closed && (after == steep_preview.begin() || after == steep_preview.end()))) {
@@ -2248,32 +2249,8 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
       // from the scanlines, was measured 2 px off and extrapolated 14 mm. Where the polyline
       // has steep matches, the fit takes its offset from them there; where it has none (a
       // T-junction's bar) the shallow samples are all there is.
-      if (geometry.sharedImage()) preview();
       const double shallow_sine =
           geometry.sharedImage() && !steep_preview.empty() ? psvs_min_shallow_sine : min_shallow_sine;
-      // Each steep crossing's other-view pixel: the polyline's most consistent track through
-      // the propagated pixels on their rows whose offsets are consistent with their own
-      // propagated offsets (-1: none).
-      std::vector<int> track_choice(n, -1);
-      {
-        std::vector<TrackOption> track_options;
-        for (size_t i = 0; i < n; ++i) {
-          const ReferenceSample& sample = reference[k][i];
-          if (!sample.on_seam || !sample.steep || !sample.refined) continue;
-          const int index = ordered[k].pixels[i].y - other_edges.first_row;
-          if (index < 0 || index >= static_cast<int>(row_count)) continue;
-          for (int j = row_start[static_cast<size_t>(index)]; j < row_start[static_cast<size_t>(index) + 1]; ++j) {
-            const PropagatedPixel& other = propagated[static_cast<size_t>(j)];
-            const double offset = other.x - sample.position.x;
-            const double consistency = std::abs(offset - other.offset);
-            if (consistency <= kMaxCrossingInconsistencyPx) track_options.push_back({i, other.x, offset, consistency});
-          }
-        }
-        const auto chosen_options = chooseTrack(track_options);
-        for (size_t o = 0; o < track_options.size(); ++o) {
-          if (chosen_options[o]) track_choice[track_options[o].sample] = track_options[o].x;
-        }
-      }
       std::optional<size_t> last_measured;
       for (size_t i = 0; i < n; ++i) {
         const ReferenceSample& sample = reference[k][i];
@@ -2282,16 +2259,16 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         point.measured_offset = std::numeric_limits<double>::quiet_NaN();
         point.interpolated = true;
         if (!sample.on_seam) continue;
-        // The median of the recent offsets along the seam.
-        double previous_offset = std::numeric_limits<double>::quiet_NaN();
-        if (recent_count > 0) {
-          std::array<double, 5> sorted = recent_offsets;
-          const size_t used = std::min(recent_count, sorted.size());
-          std::nth_element(sorted.begin(), sorted.begin() + used / 2, sorted.begin() + used);
-          previous_offset = sorted[used / 2];
-        }
         if (!sample.steep) {
           if (!sample.row_smoothed || std::abs(sample.normal.x) < shallow_sine) continue;
+          // The median of the recent offsets along the seam.
+          double previous_offset = std::numeric_limits<double>::quiet_NaN();
+          if (recent_count > 0) {
+            std::array<double, 5> sorted = recent_offsets;
+            const size_t used = std::min(recent_count, sorted.size());
+            std::nth_element(sorted.begin(), sorted.begin() + used / 2, sorted.begin() + used);
+            previous_offset = sorted[used / 2];
+          }
           if (!last_measured || i - *last_measured > kStaleOffsetSamples) {
             if (const double between = previewBetween(i); std::isfinite(between)) previous_offset = between;
           }
@@ -2318,10 +2295,6 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
           ++m.measured_total;
           continue;
         }
-        if (!sample.refined) continue;
-        const int row = ordered[k].pixels[i].y;
-        const int index = row - other_edges.first_row;
-        if (index < 0 || index >= static_cast<int>(row_count)) continue;
         // The other-view pixel the polyline's track chose for this crossing (chooseTrack).
         if (track_choice[i] < 0) continue;
         const int best_x = track_choice[i];
@@ -2736,19 +2709,14 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         // top side, measured only at its corners, was fitted 0.41-0.46 px off with a
         // standard error of 0.04 px, and the window of 48 measurements a side, 0.005 px off,
         // lay outside that interval.
-        const bool in_gap =
-            nearest_of[i] > 0 && (polyline.closed || (i > columns->index.front() && i < columns->index.back()));
-        if (in_gap) {
+        // Nor does a window whose half width (in measurements) is shorter than the gap (the
+        // samples between the measurements around the point): the unseen PSVS dark arc of
+        // texture 22, 45 samples without a measurement at its top, was fitted 0.5 px off at
+        // 24 measurements a side and 0.04-0.06 px at 96.
+        long gap_samples = 0;
+        if (nearest_of[i] > 0 && (polyline.closed || (i > columns->index.front() && i < columns->index.back()))) {
           low = -std::numeric_limits<double>::infinity();
           high = std::numeric_limits<double>::infinity();
-        }
-        levels[i] = 0;
-        // In a gap, the samples between the measurements around it: a window whose half width
-        // (in measurements) is shorter than that is taken without bounding the longer ones
-        // either (the unseen PSVS dark arc of texture 22: its top, 45 samples without a
-        // measurement, was 0.5 px off at 24 measurements a side and 0.04-0.06 px at 96).
-        long gap_samples = 0;
-        if (in_gap) {
           const std::vector<size_t>& index = columns->index;
           const auto m = static_cast<long>(index.size());
           const long after = std::lower_bound(index.begin(), index.end(), i) - index.begin();
@@ -2757,6 +2725,7 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
           const auto period = static_cast<long>(n);
           gap_samples = ((next - last) % period + period) % period;
         }
+        levels[i] = 0;
         for (int level = 1; level < level_count; ++level) {
           const std::optional<LocalFit> wider =
               longFitFrom(i, *columns, *prefix, static_cast<long>(options.fit_half_window) << level);
