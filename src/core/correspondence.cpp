@@ -1356,14 +1356,21 @@ std::pair<cv::Point2d, cv::Point2d> fitLine(const std::deque<cv::Point2d>& point
 // through the last kExtendPredictPoints crossings or of the line through the last
 // kExtendFitPoints, has the polarity of the seam's last kExtendFitPoints pixels and
 // kExtendMinContrast..kExtendMaxContrast of their median contrast, and the grey levels on
-// both sides stay within kExtendMaxLevelChange of that contrast from theirs. The short line
+// both sides stay within kExtendMaxLevelChange of that contrast from theirs. The contrast is
+// the mean over kExtendAlongPx either side along the line (session 15): the texture moves
+// a single crossing's contrast by as much as a weak step's own (0.2-1.0 of the end's), and
+// the trace stopped there. The levels are the crossing's own: averaged along, they lag
+// where one side turns into the background. The short line
 // follows a bend; the long one a straight seam, whose crossings the texture moves by a few
 // tenths of a pixel each, which tilts the short line by as much per row. The upper bound and
 // the levels stop it where the seam meets the plate's outline (a stronger step, and the
 // background on one side); a weaker stretch ends it after kExtendMaxMisses rows, and another
 // piece of the seam within kExtendBesidePx ends it at once (the ordering bridges that gap;
-// run on beside the piece, the trace drifts onto the texture). Returns the pixels added
-// (8-connected to the ends).
+// run on beside the piece, the trace drifts onto the texture). A seam does not bend by more
+// than kExtendMaxBendDeg between its long lines kExtendFitPoints crossings apart (an arc of
+// 35 px radius would); a trace that does has left it, for the stronger step of the plate's
+// outline where the seam's end meets it, and its last kExtendBendTrimmed crossings are
+// dropped with the bend. Returns the pixels added (8-connected to the ends).
 constexpr size_t kExtendFitPoints = 12;
 constexpr double kExtendGatePx = 1.0;
 constexpr double kExtendMinContrast = 0.6;
@@ -1374,6 +1381,9 @@ constexpr double kExtendMaxLevelChange = 0.6;
 constexpr size_t kExtendTrimmed = 1;
 constexpr size_t kExtendPredictPoints = 6;
 constexpr int kExtendBesidePx = 2;
+constexpr int kExtendAlongPx = 3;
+constexpr double kExtendMaxBendDeg = 20.0;
+constexpr size_t kExtendBendTrimmed = 8;
 std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<OrderedPolyline>& ordered,
                                       const RowColumns& seam_rows, SeamProfile profile, const SubpixelOptions& subpixel,
                                       int max_steps) {
@@ -1452,6 +1462,10 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
       cv::Point2d previous_direction = chord, seam_normal = chord_normal;
       int on_seam_run = 0, misses = 0;
       std::vector<size_t> step_ends{added.size()};  // the size of `added` after each step
+      // The long line's direction after each step, from the end's own crossings on.
+      std::vector<cv::Point2d> long_directions{fitLine(recent, kExtendFitPoints).second};
+      const double min_bend_cosine = std::cos(kExtendMaxBendDeg * CV_PI / 180.0);
+      bool bent = false;
       // Where the seam meets the plate's outline, one side turns into the background.
       auto levelsWithin = [&](const cv::Point2d& at, const cv::Point2d& normal) {
         const auto [minus, plus] = sideLevels(at, normal);
@@ -1489,9 +1503,16 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
         auto withinGate = [&](double prediction) {
           return std::abs(((steep ? m->x : m->y) - prediction) * (steep ? direction.y : direction.x)) <= kExtendGatePx;
         };
-        const bool found =
-            m && (withinGate(predicted) || (std::isfinite(long_predicted) && withinGate(long_predicted))) &&
-            contrastWithin(polarity * crossContrast(grey, *m, normal, profile)) && levelsWithin(*m, normal);
+        auto meanContrastAlong = [&](const cv::Point2d& at) {
+          double sum = 0;
+          for (int t = -kExtendAlongPx; t <= kExtendAlongPx; ++t) {
+            sum += crossContrast(grey, at + t * direction, normal, profile);
+          }
+          return sum / (2 * kExtendAlongPx + 1);
+        };
+        const bool found = m &&
+                           (withinGate(predicted) || (std::isfinite(long_predicted) && withinGate(long_predicted))) &&
+                           contrastWithin(polarity * meanContrastAlong(*m)) && levelsWithin(*m, normal);
         if (!found) {
           // A row or two where the texture hides the step: on along the curve.
           if (++misses > kExtendMaxMisses) break;
@@ -1524,10 +1545,18 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
         recent.push_back(current);
         if (recent.size() > kExtendFitPoints) recent.pop_front();
         step_ends.push_back(added.size());
+        long_directions.push_back(fitLine(recent, kExtendFitPoints).second);
+        if (long_directions.size() > kExtendFitPoints &&
+            std::abs(long_directions.back().dot(long_directions[long_directions.size() - 1 - kExtendFitPoints])) <
+                min_bend_cosine) {
+          bent = true;
+          break;
+        }
       }
       // The last crossings before the trace stopped are where the step fades into what
-      // stopped it (the plate's outline, the texture): dropped.
-      added.resize(step_ends[step_ends.size() > kExtendTrimmed ? step_ends.size() - 1 - kExtendTrimmed : 0]);
+      // stopped it (the plate's outline, the texture): dropped; after a bend, the bend too.
+      const size_t trimmed = bent ? kExtendBendTrimmed : kExtendTrimmed;
+      added.resize(step_ends[step_ends.size() > trimmed ? step_ends.size() - 1 - trimmed : 0]);
     }
   }
   return added;

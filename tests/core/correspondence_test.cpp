@@ -466,6 +466,30 @@ TEST(Correspondence, NoExtrapolationAcrossTheLastMeasurementsLine) {
   expectAccuracy(errorsOf(runPsvs(polyline, false)), "psvs step polyline, texture 3");
 }
 
+// Where the texture weakens a step seam beyond its edge's end, a single crossing's contrast
+// falls to 0.2-0.5 of the end's and rises again a few rows on; the trace on the grey image
+// judges the mean along 7 px of the seam. Development sweep: the straight seam of texture 3
+// was covered 93.7 %, the arc of texture 4 94.2 %.
+TEST(Correspondence, AWeakStretchOfAStepIsFollowedOnItsMeanContrast) {
+  PsvsCase straight{SeamShape::kStraight, SeamStyle::kStepEdge};
+  straight.variant = {3, 440.0, 30.0, -30.0, 35.0};
+  expectTargets(errorsOf(runPsvs(straight, false)), "psvs step straight, texture 3");
+  PsvsCase arc{SeamShape::kArc, SeamStyle::kStepEdge};
+  arc.variant = {4, 380.0, 20.0, 110.0, 3.0};
+  expectTargets(errorsOf(runPsvs(arc, false)), "psvs step arc, texture 4");
+}
+
+// A trace on the grey image that bends by more than a seam does (20 deg between long lines 12
+// crossings apart) has left the seam, mostly for the plate's outline the seam's end meets;
+// it is cut back before the bend. Unseen sweep: the PSVS step arc of texture 24 was 1.98 mm
+// off at its end; the stereo step arc of texture 22 (TheMatchesFollowOneContinuousTrack)
+// ran 80 px along the outline (29.7 mm) once the contrast was judged along the seam.
+TEST(Correspondence, ATraceThatBendsOffTheSeamIsCutBack) {
+  PsvsCase arc{SeamShape::kArc, SeamStyle::kStepEdge};
+  arc.variant = {24, 385.0, 9.0, -120.0, 65.0};
+  expectAccuracy(errorsOf(runPsvs(arc, false)), "psvs step arc, texture 24");
+}
+
 // The other view's pixels along a polyline are chosen as one continuous track (chooseTrack),
 // not each nearest the last few measurements. On texture 22 of the unseen sweep a greedy
 // choice took the plate's outline where it crossed the rows at the polyline's start and
