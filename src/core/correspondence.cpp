@@ -1118,11 +1118,40 @@ double bandLevel(const cv::Mat& grey, const cv::Point2d& position, const cv::Poi
   return sum / (kBandFarPx - kBandNearPx + 1);
 }
 
+// The line through the last `count` points (total least squares): a point on it and its unit
+// direction.
+std::pair<cv::Point2d, cv::Point2d> fitLine(const std::deque<cv::Point2d>& points, size_t count) {
+  const auto first = points.end() - static_cast<long>(std::min(count, points.size()));
+  cv::Point2d centre(0, 0);
+  for (auto p = first; p != points.end(); ++p) centre += *p;
+  centre /= static_cast<double>(points.end() - first);
+  double sxx = 0, sxy = 0, syy = 0;
+  for (auto p = first; p != points.end(); ++p) {
+    const cv::Point2d d = *p - centre;
+    sxx += d.x * d.x;
+    sxy += d.x * d.y;
+    syy += d.y * d.y;
+  }
+  const double angle = 0.5 * std::atan2(2 * sxy, sxx - syy);
+  return {centre, {std::cos(angle), std::sin(angle)}};
+}
+
 // A step seam keeps one polarity and about one contrast along its length (the plate's
 // texture varies it by a fraction); the texture edges an edge detector joins to it (hooks
 // at its ends, spurs) do not. Nor does a dark line's skeleton where it runs past the line's
 // end into a darker patch of texture (a tail a fifth to a half as strong). Samples below
 // half the seam's median contrast, or of the other polarity, are off the seam.
+//
+// On a step (session 15), where the texture weakens the step for a few rows, a single
+// sample's contrast falls below that while the seam's goes on; such a steep sample stays on
+// the seam when the mean contrast of the samples within kWeakAlongSamples either side is
+// above it and the sample lies within kMaxWeakOffLinePx of the line through its neighbours
+// within kWeakLineSamples (a hook leaves that line). The band contrast is the same mean.
+// A shallow one is not kept: unmatched in the other view, it takes an extrapolated offset
+// at a seam's end (the stereo step arc of texture 5: 6.5 mm off).
+constexpr long kWeakAlongSamples = 3;
+constexpr long kWeakLineSamples = 4;
+constexpr double kMaxWeakOffLinePx = 0.5;
 struct SeamContrast {
   double polarity = 1.0;  // the sign of the median contrast
   double strength = 0.0;  // the median of polarity * contrast
@@ -1171,11 +1200,48 @@ std::optional<SeamContrast> markOffSeamSamples(std::vector<std::vector<Reference
       }
     levels = std::pair{medianOf(bright), medianOf(dark)};
   }
-  for (auto& polyline : samples)
-    for (auto& sample : polyline) {
-      if (!seam.onSeam(sample.contrast)) sample.on_seam = false;
+  // Only a step has a band contrast.
+  const long along = band ? kWeakAlongSamples : 0;
+  std::vector<double> mean_contrast, mean_band;
+  for (auto& polyline : samples) {
+    const long n = static_cast<long>(polyline.size());
+    mean_contrast.assign(polyline.size(), std::numeric_limits<double>::quiet_NaN());
+    mean_band.assign(polyline.size(), std::numeric_limits<double>::quiet_NaN());
+    for (long i = 0; i < n; ++i) {
+      double contrast_sum = 0, band_sum = 0;
+      int contrast_count = 0, band_count = 0;
+      for (long j = std::max(0L, i - along); j <= std::min(n - 1, i + along); ++j) {
+        if (std::isfinite(polyline[j].contrast)) {
+          contrast_sum += polyline[j].contrast;
+          ++contrast_count;
+        }
+        if (std::isfinite(polyline[j].band_contrast)) {
+          band_sum += polyline[j].band_contrast;
+          ++band_count;
+        }
+      }
+      if (std::isfinite(polyline[i].contrast)) mean_contrast[i] = contrast_sum / contrast_count;
+      if (std::isfinite(polyline[i].band_contrast)) mean_band[i] = band_sum / band_count;
+    }
+    // A weak steep sample on the line through its neighbours.
+    auto onNeighboursLine = [&](long i) {
+      std::deque<cv::Point2d> neighbours;
+      for (long j = std::max(0L, i - kWeakLineSamples); j <= std::min(n - 1, i + kWeakLineSamples); ++j) {
+        if (j != i) neighbours.push_back(polyline[j].position);
+      }
+      if (neighbours.size() < static_cast<size_t>(kWeakLineSamples + 2)) return false;
+      const auto [centre, direction] = fitLine(neighbours, neighbours.size());
+      const cv::Point2d from_centre = polyline[i].position - centre;
+      return std::abs(from_centre.x * direction.y - from_centre.y * direction.x) <= kMaxWeakOffLinePx;
+    };
+    for (long i = 0; i < n; ++i) {
+      auto& sample = polyline[i];
+      if (!seam.onSeam(sample.contrast) &&
+          !(along > 0 && sample.steep && seam.onSeam(mean_contrast[i]) && onNeighboursLine(i))) {
+        sample.on_seam = false;
+      }
       if (band && *band > 0 && std::isfinite(sample.band_contrast) &&
-          seam.polarity * sample.band_contrast < kMinBandShare * *band) {
+          seam.polarity * mean_band[i] < kMinBandShare * *band) {
         sample.on_seam = false;
       }
       if (levels && std::isfinite(sample.band_contrast)) {
@@ -1186,6 +1252,7 @@ std::optional<SeamContrast> markOffSeamSamples(std::vector<std::vector<Reference
         }
       }
     }
+  }
   return seam;
 }
 
@@ -1328,24 +1395,6 @@ bool isFreeEnd(const RowColumns& seam_rows, cv::Point end, cv::Point2d outward) 
     for (int dx = -2; dx <= 2; ++dx)
       if (dx * outward.x + dy * outward.y > 0.7 && inSeam(seam_rows, {end.x + dx, end.y + dy})) return false;
   return true;
-}
-
-// The line through the last `count` points (total least squares): a point on it and its unit
-// direction.
-std::pair<cv::Point2d, cv::Point2d> fitLine(const std::deque<cv::Point2d>& points, size_t count) {
-  const auto first = points.end() - static_cast<long>(std::min(count, points.size()));
-  cv::Point2d centre(0, 0);
-  for (auto p = first; p != points.end(); ++p) centre += *p;
-  centre /= static_cast<double>(points.end() - first);
-  double sxx = 0, sxy = 0, syy = 0;
-  for (auto p = first; p != points.end(); ++p) {
-    const cv::Point2d d = *p - centre;
-    sxx += d.x * d.x;
-    sxy += d.x * d.y;
-    syy += d.y * d.y;
-  }
-  const double angle = 0.5 * std::atan2(2 * sxy, sxx - syy);
-  return {centre, {std::cos(angle), std::sin(angle)}};
 }
 
 // Where the edge image loses a seam before its end (Canny's hysteresis drops a stretch the

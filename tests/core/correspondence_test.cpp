@@ -479,6 +479,22 @@ TEST(Correspondence, AWeakStretchOfAStepIsFollowedOnItsMeanContrast) {
   expectTargets(errorsOf(runPsvs(arc, false)), "psvs step arc, texture 4");
 }
 
+// Where the texture weakens a step for a few rows inside the picked edge, a steep sample
+// below half the seam's contrast stays on the seam when its neighbours' mean contrast is
+// above it and it lies on their line. Fresh sweep: the PSVS step straight of texture 16 lost
+// rows 243-249 that way (94.3 % covered); development: that of texture 5, 89.5 %.
+TEST(Correspondence, AWeakSampleOnItsNeighboursLineStaysOnTheSeam) {
+  PsvsCase texture16{SeamShape::kStraight, SeamStyle::kStepEdge};
+  texture16.variant = {16, 370.0, 18.0, 135.0, -35.0};
+  expectTargets(errorsOf(runPsvs(texture16, false)), "psvs step straight, texture 16");
+  PsvsCase texture5{SeamShape::kStraight, SeamStyle::kStepEdge};
+  texture5.variant = {5, 420.0, 10.0, 0.0, -45.0};
+  const auto errors = errorsOf(runPsvs(texture5, false));
+  expectAccuracy(errors, "psvs step straight, texture 5");
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_GE(errors[0].coverage, 0.93);
+}
+
 // A trace on the grey image that bends by more than a seam does (20 deg between long lines 12
 // crossings apart) has left the seam, mostly for the plate's outline the seam's end meets;
 // it is cut back before the bend. Unseen sweep: the PSVS step arc of texture 24 was 1.98 mm
