@@ -2468,7 +2468,13 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
   // rising by half to twice as much, and that offset stays within what the surface allows
   // between them (kMaxOffsetJumpPx plus kUnobservedOffsetGradient per px) and within the
   // rig's range. The fit then interpolates up to it (its start gate grows with the gap,
-  // offsetGateFloor).
+  // offsetGateFloor). A polyline without any measurement (a T-junction's bar within the
+  // rows' unmeasured angle) takes the prediction from the nearest measurement of the seam's
+  // other polylines (the stem's, at the junction), so that its two ends are anchored and
+  // the bar interpolated between them (session 15; it was dropped whole: the fresh PSVS
+  // T-junction of texture 20, 45 % covered). The end is the last sample on the seam within
+  // kLineEndInwardSamples of the polyline's end (a line's faint tail is off the seam).
+  constexpr size_t kLineEndInwardSamples = 6;
   std::vector<std::vector<unsigned char>> line_end_anchor(ordered.size());
   for (size_t k = 0; k < ordered.size(); ++k) line_end_anchor[k].assign(ordered[k].pixels.size(), 0);
   if (profile == SeamProfile::kDarkLine || profile == SeamProfile::kBrightLine) {
@@ -2479,21 +2485,35 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
       if (polyline.closed || n < 2 * kExtendFitPoints) continue;
       auto& points = chosen.points[k];
       auto& measured = chosen.measured[k];
+      const bool measured_itself = std::find(measured.begin(), measured.end(), true) != measured.end();
       for (const bool at_back : {false, true}) {
-        const size_t end = at_back ? n - 1 : 0;
+        size_t end = at_back ? n - 1 : 0;
+        for (size_t step = 0; step < kLineEndInwardSamples && !reference[k][end].on_seam; ++step) {
+          end = at_back ? end - 1 : end + 1;
+        }
         const ReferenceSample& sample = reference[k][end];
         if (measured[end] || !sample.on_seam) continue;
-        // The nearest measurement along the polyline (a polyline without any, a T-junction's
-        // bar, has no offset to look for the other view's end at).
+        // The nearest measurement along the polyline; without one, the nearest of the others.
         const MatchedPoint* nearest = nullptr;
-        for (size_t step = 1; step < n && !nearest; ++step) {
+        for (size_t step = 1; step < n && !nearest && measured_itself; ++step) {
           const size_t i = at_back ? n - 1 - step : step;
           if (measured[i]) nearest = &points[i];
+        }
+        double nearest_distance = std::numeric_limits<double>::infinity();
+        for (size_t other = 0; other < ordered.size() && !measured_itself; ++other) {
+          if (other == k) continue;
+          for (size_t i = 0; i < chosen.points[other].size(); ++i) {
+            const double distance = cv::norm(chosen.points[other][i].reference - points[end].reference);
+            if (chosen.measured[other][i] && distance < nearest_distance) {
+              nearest_distance = distance;
+              nearest = &chosen.points[other][i];
+            }
+          }
         }
         if (!nearest) continue;
         const double distance = cv::norm(nearest->reference - points[end].reference);
         if (distance <= options.max_extrapolation_px) continue;
-        const cv::Point end_pixel = polyline.pixels[end];
+        const cv::Point end_pixel = polyline.pixels[at_back ? n - 1 : 0];
         const cv::Point2d back(at_back ? polyline.pixels[n - kExtendFitPoints] : polyline.pixels[kExtendFitPoints - 1]);
         cv::Point2d outward = cv::Point2d(end_pixel) - back;
         outward /= std::max(1e-9, cv::norm(outward));

@@ -495,6 +495,16 @@ TEST(Correspondence, AWeakSampleOnItsNeighboursLineStaysOnTheSeam) {
   EXPECT_GE(errors[0].coverage, 0.93);
 }
 
+// A T-junction's bar within the rows' unmeasured angle (the plate turned 5 deg) has no
+// measurement of its own; its line ends are anchored from the stem's offset at the
+// junction and the bar is interpolated between them. Fresh sweep, texture 20: the bar was
+// dropped whole (45.4 % covered).
+TEST(Correspondence, ABarWithoutMeasurementsIsAnchoredFromTheStem) {
+  PsvsCase tjunction{SeamShape::kTJunction, SeamStyle::kDarkLine};
+  tjunction.variant = {20, 380.0, 28.0, -170.0, -5.0};
+  expectTargets(errorsOf(runPsvs(tjunction, false)), "psvs line tjunction, texture 20");
+}
+
 // A trace on the grey image that bends by more than a seam does (20 deg between long lines 12
 // crossings apart) has left the seam, mostly for the plate's outline the seam's end meets;
 // it is cut back before the bend. Unseen sweep: the PSVS step arc of texture 24 was 1.98 mm
