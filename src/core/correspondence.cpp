@@ -2519,12 +2519,14 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
         outward /= std::max(1e-9, cv::norm(outward));
         // Steeper ends are crossed by the rows (measured above), and a row must cross the end.
         if (std::abs(outward.x) < kMinLineEndCosine || !isFreeEnd(seam_rows, end_pixel, outward)) continue;
+        // The search starts on the line: at the end sample's pixel, not past it in a tail.
         const int row = static_cast<int>(std::lround(sample.position.y));
+        const int inside = polyline.pixels[end].x;
         const int sign = outward.x > 0 ? 1 : -1;
-        const auto reference_end = lineEndAlongRow(images.reference_grey, row, end_pixel.x, sign, level_sign);
+        const auto reference_end = lineEndAlongRow(images.reference_grey, row, inside, sign, level_sign);
         if (!reference_end || reference_end->rise <= 0) continue;
         const double predicted = nearest->measured_offset;
-        const double other_inside = end_pixel.x + predicted;
+        const double other_inside = inside + predicted;
         const int other_row = static_cast<int>(std::lround(
             geometry.otherRow(role, cv::Point2d(reference_end->column, row), reference_end->column + predicted)));
         const auto other_end = lineEndAlongRow(images.other_grey, other_row, other_inside, sign, level_sign);

@@ -498,11 +498,16 @@ TEST(Correspondence, AWeakSampleOnItsNeighboursLineStaysOnTheSeam) {
 // A T-junction's bar within the rows' unmeasured angle (the plate turned 5 deg) has no
 // measurement of its own; its line ends are anchored from the stem's offset at the
 // junction and the bar is interpolated between them. Fresh sweep, texture 20: the bar was
-// dropped whole (45.4 % covered).
+// dropped whole (45.4 % covered). Development sweep, texture 4: its bar's last sample is a
+// faint tail off the seam; the end's search along the row starts at the last sample on the
+// seam (from the tail's end it took an end 4.8 px of offset from the stem's: 0.365 / 0.958 mm).
 TEST(Correspondence, ABarWithoutMeasurementsIsAnchoredFromTheStem) {
-  PsvsCase tjunction{SeamShape::kTJunction, SeamStyle::kDarkLine};
-  tjunction.variant = {20, 380.0, 28.0, -170.0, -5.0};
-  expectTargets(errorsOf(runPsvs(tjunction, false)), "psvs line tjunction, texture 20");
+  PsvsCase texture20{SeamShape::kTJunction, SeamStyle::kDarkLine};
+  texture20.variant = {20, 380.0, 28.0, -170.0, -5.0};
+  expectTargets(errorsOf(runPsvs(texture20, false)), "psvs line tjunction, texture 20");
+  PsvsCase texture4{SeamShape::kTJunction, SeamStyle::kDarkLine};
+  texture4.variant = {4, 380.0, 20.0, 110.0, 3.0};
+  expectTargets(errorsOf(runPsvs(texture4, false)), "psvs line tjunction, texture 4");
 }
 
 // A trace on the grey image that bends by more than a seam does (20 deg between long lines 12
