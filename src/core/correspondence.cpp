@@ -1419,7 +1419,20 @@ bool isFreeEnd(const RowColumns& seam_rows, cv::Point end, cv::Point2d outward) 
 // than kExtendMaxBendDeg between its long lines kExtendFitPoints crossings apart (an arc of
 // 35 px radius would); a trace that does has left it, for the stronger step of the plate's
 // outline where the seam's end meets it, and its last kExtendBendTrimmed crossings are
-// dropped with the bend. Returns the pixels added (8-connected to the ends).
+// dropped with the bend.
+//
+// Where a trace ends on misses, the seam may turn a corner (a step polyline's or square's,
+// session 16): from kTurnBackPx before to kTurnAheadPx past the trace's end, the direction
+// kTurnMinDeg..kTurnMaxDeg to either side whose next kTurnStartPx..kTurnLengthPx px keep the
+// seam's polarity about the travel, contrast and side levels (their means within
+// kTurnMaxLevelChange of the contrast; a seam divides the same two plates past a corner),
+// with at most a quarter of them below kTurnMinSampleContrast, and kTurnMinCrossings
+// crossings on its line. The grey level straight on past a corner is the outer plate's;
+// past a seam's end on the plate's outline it is the background's, and the outline passes
+// the other tests: within kTurnMaxAheadChange of the outer level, or no turn. The strongest
+// such direction is followed as above, up to kMaxCornerTurns times; a turned trace that
+// runs into the seam within kTurnMinSteps crossings went across the plate along a texture
+// edge and is undone. Returns the pixels added (8-connected to the ends).
 constexpr size_t kExtendFitPoints = 12;
 constexpr double kExtendGatePx = 1.0;
 constexpr double kExtendMinContrast = 0.6;
@@ -1433,6 +1446,16 @@ constexpr int kExtendBesidePx = 2;
 constexpr int kExtendAlongPx = 3;
 constexpr double kExtendMaxBendDeg = 20.0;
 constexpr size_t kExtendBendTrimmed = 8;
+constexpr int kMaxCornerTurns = 4;
+constexpr int kTurnBackPx = 2, kTurnAheadPx = 5;  // the corner's place about the trace's end
+constexpr int kTurnMinDeg = 45, kTurnMaxDeg = 135, kTurnStepDeg = 5;
+constexpr int kTurnStartPx = 3, kTurnLengthPx = 18;
+constexpr double kTurnMinSampleContrast = 0.3;
+constexpr double kTurnMaxLevelChange = 0.5;
+constexpr size_t kTurnMinCrossings = 11;
+constexpr size_t kTurnMinSteps = 12;
+constexpr int kAheadPx = 8, kAheadHalfPx = 3;
+constexpr double kTurnMaxAheadChange = 0.3;
 std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<OrderedPolyline>& ordered,
                                       const RowColumns& seam_rows, SeamProfile profile, const SubpixelOptions& subpixel,
                                       int max_steps) {
@@ -1509,12 +1532,7 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
       cv::Point previous = end;
       cv::Point2d current = recent.back();
       cv::Point2d previous_direction = chord, seam_normal = chord_normal;
-      int on_seam_run = 0, misses = 0;
-      std::vector<size_t> step_ends{added.size()};  // the size of `added` after each step
-      // The long line's direction after each step, from the end's own crossings on.
-      std::vector<cv::Point2d> long_directions{fitLine(recent, kExtendFitPoints).second};
       const double min_bend_cosine = std::cos(kExtendMaxBendDeg * CV_PI / 180.0);
-      bool bent = false;
       // Where the seam meets the plate's outline, one side turns into the background.
       auto levelsWithin = [&](const cv::Point2d& at, const cv::Point2d& normal) {
         const auto [minus, plus] = sideLevels(at, normal);
@@ -1524,88 +1542,220 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
       auto contrastWithin = [&](double contrast) {
         return contrast >= kExtendMinContrast * seam_contrast && contrast <= kExtendMaxContrast * seam_contrast;
       };
-      for (int step = 0; step < max_steps; ++step) {
-        // A line through the last few crossings: short enough to follow a bend.
-        auto [centre, direction] = fitLine(recent, kExtendPredictPoints);
-        if (direction.dot(previous_direction) < 0) direction = -direction;
-        previous_direction = direction;
-        steep = std::abs(direction.y) >= 0.5;
-        // The next row (or column), and the crossing the line predicts there.
-        const int next = static_cast<int>(std::lround(steep ? current.y : current.x)) +
-                         ((steep ? direction.y : direction.x) > 0 ? 1 : -1);
-        const double predicted = steep ? centre.x + direction.x * (next - centre.y) / direction.y
-                                       : centre.y + direction.y * (next - centre.x) / direction.x;
-        const auto [long_centre, long_direction] = fitLine(recent, kExtendFitPoints);
-        const double long_predicted =
-            steep ? long_centre.x + long_direction.x * (next - long_centre.y) / long_direction.y
-                  : long_centre.y + long_direction.y * (next - long_centre.x) / long_direction.x;
-        const cv::Point pixel = steep ? cv::Point(static_cast<int>(std::lround(predicted)), next)
-                                      : cv::Point(next, static_cast<int>(std::lround(predicted)));
-        if (pixel.x < margin || pixel.y < margin || pixel.x >= grey.cols - margin || pixel.y >= grey.rows - margin)
-          break;
-        // The normal keeps the side it had, so a step's contrast keeps its sign.
-        cv::Point2d normal(-direction.y, direction.x);
-        if (normal.dot(seam_normal) < 0) normal = -normal;
-        seam_normal = normal;
-        const auto m = measure(pixel, steep, predicted);
-        // The gate is across the seam: a miss along the row of a 45 deg seam is 0.7 of it.
-        auto withinGate = [&](double prediction) {
-          return std::abs(((steep ? m->x : m->y) - prediction) * (steep ? direction.y : direction.x)) <= kExtendGatePx;
-        };
-        auto meanContrastAlong = [&](const cv::Point2d& at) {
-          double sum = 0;
-          for (int t = -kExtendAlongPx; t <= kExtendAlongPx; ++t) {
-            sum += crossContrast(grey, at + t * direction, normal, profile);
+      // A corner: the step goes on from near the trace's end in another direction, with the
+      // same plates on the same sides of the travel (a seam divides two plates), so the same
+      // polarity about the travel and the same side levels.
+      struct Turned {
+        cv::Point2d corner, direction, normal;
+        std::vector<cv::Point2d> crossings;
+      };
+      // The mean grey level of a square kAheadHalfPx around kAheadPx on from `corner`.
+      auto aheadLevel = [&](const cv::Point2d& corner, const cv::Point2d& along) {
+        const cv::Point2d centre = corner + kAheadPx * along;
+        double sum = 0;
+        for (int dy = -kAheadHalfPx; dy <= kAheadHalfPx; ++dy)
+          for (int dx = -kAheadHalfPx; dx <= kAheadHalfPx; ++dx) sum += bilinear(grey, centre.x + dx, centre.y + dy);
+        return sum / ((2 * kAheadHalfPx + 1) * (2 * kAheadHalfPx + 1));
+      };
+      auto turnCorner = [&](const cv::Point2d& at, const cv::Point2d& travel) -> std::optional<Turned> {
+        std::optional<Turned> best;
+        double best_contrast = 0;
+        const cv::Point2d along = travel / std::hypot(travel.x, travel.y);
+        constexpr int samples = kTurnLengthPx - kTurnStartPx + 1;
+        const double allowed = kTurnMaxLevelChange * seam_contrast;
+        for (int overshoot = -kTurnBackPx; overshoot <= kTurnAheadPx; ++overshoot) {
+          const cv::Point2d corner = at + overshoot * along;
+          for (int angle = kTurnMinDeg; angle <= kTurnMaxDeg; angle += kTurnStepDeg) {
+            for (const int side : {-1, 1}) {
+              const double radians = side * angle * CV_PI / 180.0;
+              const cv::Point2d ray(along.x * std::cos(radians) - along.y * std::sin(radians),
+                                    along.x * std::sin(radians) + along.y * std::cos(radians));
+              const cv::Point2d normal(-ray.y, ray.x);
+              double contrast_sum = 0, minus_sum = 0, plus_sum = 0;
+              int weak = 0;
+              bool inside = true;
+              for (int t = kTurnStartPx; t <= kTurnLengthPx && inside; ++t) {
+                const cv::Point2d p = corner + t * ray;
+                inside = p.x >= margin && p.y >= margin && p.x < grey.cols - margin && p.y < grey.rows - margin;
+                if (!inside) break;
+                const double contrast = polarity * crossContrast(grey, p, normal, profile);
+                contrast_sum += contrast;
+                if (contrast < kTurnMinSampleContrast * seam_contrast) ++weak;
+                const auto [minus, plus] = sideLevels(p, normal);
+                minus_sum += minus;
+                plus_sum += plus;
+              }
+              if (!inside || weak > samples / 4) continue;
+              const double contrast = contrast_sum / samples;
+              if (!contrastWithin(contrast) || contrast <= best_contrast) continue;
+              if (std::abs(minus_sum / samples - minus_level) > allowed ||
+                  std::abs(plus_sum / samples - plus_level) > allowed)
+                continue;
+              // Straight on past a corner lies the plate on its outer side; past the seam's end
+              // on the plate's outline, the background.
+              const double outer_level = ray.dot(seam_normal) > 0 ? minus_level : plus_level;
+              if (!(std::abs(aheadLevel(corner, along) - outer_level) <= kTurnMaxAheadChange * seam_contrast)) continue;
+              // The crossings along the new side, a row (or column) at a time, each within
+              // the gate of the ray.
+              Turned candidate{corner, ray, normal, {}};
+              const bool steep = std::abs(ray.y) >= 0.5;
+              const double sign = (steep ? ray.y : ray.x) > 0 ? 1.0 : -1.0;
+              for (int t = kTurnStartPx; t <= kTurnLengthPx; ++t) {
+                const int next =
+                    static_cast<int>(std::lround(steep ? corner.y : corner.x)) + static_cast<int>(sign) * t;
+                const double predicted =
+                    steep ? corner.x + ray.x * (next - corner.y) / ray.y : corner.y + ray.y * (next - corner.x) / ray.x;
+                const cv::Point pixel = steep ? cv::Point(static_cast<int>(std::lround(predicted)), next)
+                                              : cv::Point(next, static_cast<int>(std::lround(predicted)));
+                const auto m = measure(pixel, steep, predicted);
+                if (m && std::abs((*m - corner).dot(normal)) <= kExtendGatePx) candidate.crossings.push_back(*m);
+              }
+              if (candidate.crossings.size() < kTurnMinCrossings) continue;
+              best_contrast = contrast;
+              best = std::move(candidate);
+            }
           }
-          return sum / (2 * kExtendAlongPx + 1);
-        };
-        const bool found = m &&
-                           (withinGate(predicted) || (std::isfinite(long_predicted) && withinGate(long_predicted))) &&
-                           contrastWithin(polarity * meanContrastAlong(*m)) && levelsWithin(*m, normal);
-        if (!found) {
-          // A row or two where the texture hides the step: on along the curve.
-          if (++misses > kExtendMaxMisses) break;
-          current = steep ? cv::Point2d(predicted, next) : cv::Point2d(next, predicted);
-          continue;
         }
-        misses = 0;
-        const cv::Point reached(static_cast<int>(std::lround(m->x)), static_cast<int>(std::lround(m->y)));
-        if (std::find(added.begin(), added.end(), reached) != added.end()) break;
-        // Another piece of the seam beside the crossing (not the end the trace started from).
-        bool beside_other_piece = false;
-        for (int dy = -kExtendBesidePx; dy <= kExtendBesidePx && !beside_other_piece; ++dy) {
-          for (int dx = -kExtendBesidePx; dx <= kExtendBesidePx && !beside_other_piece; ++dx) {
-            const cv::Point q(reached.x + dx, reached.y + dy);
-            beside_other_piece =
-                inSeam(seam_rows, q) && std::max(std::abs(q.x - end.x), std::abs(q.y - end.y)) > 2 * kExtendBesidePx;
+        return best;
+      };
+      size_t turn_mark = added.size();  // the size of `added` before the last turn
+      for (int turn = 0;; ++turn) {
+        int on_seam_run = 0, misses = 0;
+        std::vector<size_t> step_ends{added.size()};  // the size of `added` after each step
+        std::vector<cv::Point2d> crossings{current};  // the crossing after each step
+        // The long line's direction after each step, from the end's own crossings on.
+        std::vector<cv::Point2d> long_directions{fitLine(recent, kExtendFitPoints).second};
+        bool bent = false, missed = false;
+        for (int step = 0; step < max_steps; ++step) {
+          // A line through the last few crossings: short enough to follow a bend.
+          auto [centre, direction] = fitLine(recent, kExtendPredictPoints);
+          if (direction.dot(previous_direction) < 0) direction = -direction;
+          previous_direction = direction;
+          steep = std::abs(direction.y) >= 0.5;
+          // The next row (or column), and the crossing the line predicts there.
+          const int next = static_cast<int>(std::lround(steep ? current.y : current.x)) +
+                           ((steep ? direction.y : direction.x) > 0 ? 1 : -1);
+          const double predicted = steep ? centre.x + direction.x * (next - centre.y) / direction.y
+                                         : centre.y + direction.y * (next - centre.x) / direction.x;
+          const auto [long_centre, long_direction] = fitLine(recent, kExtendFitPoints);
+          const double long_predicted =
+              steep ? long_centre.x + long_direction.x * (next - long_centre.y) / long_direction.y
+                    : long_centre.y + long_direction.y * (next - long_centre.x) / long_direction.x;
+          const cv::Point pixel = steep ? cv::Point(static_cast<int>(std::lround(predicted)), next)
+                                        : cv::Point(next, static_cast<int>(std::lround(predicted)));
+          if (pixel.x < margin || pixel.y < margin || pixel.x >= grey.cols - margin || pixel.y >= grey.rows - margin)
+            break;
+          // The normal keeps the side it had, so a step's contrast keeps its sign.
+          cv::Point2d normal(-direction.y, direction.x);
+          if (normal.dot(seam_normal) < 0) normal = -normal;
+          seam_normal = normal;
+          const auto m = measure(pixel, steep, predicted);
+          // The gate is across the seam: a miss along the row of a 45 deg seam is 0.7 of it.
+          auto withinGate = [&](double prediction) {
+            return std::abs(((steep ? m->x : m->y) - prediction) * (steep ? direction.y : direction.x)) <=
+                   kExtendGatePx;
+          };
+          auto meanContrastAlong = [&](const cv::Point2d& at) {
+            double sum = 0;
+            for (int t = -kExtendAlongPx; t <= kExtendAlongPx; ++t) {
+              sum += crossContrast(grey, at + t * direction, normal, profile);
+            }
+            return sum / (2 * kExtendAlongPx + 1);
+          };
+          const bool found = m &&
+                             (withinGate(predicted) || (std::isfinite(long_predicted) && withinGate(long_predicted))) &&
+                             contrastWithin(polarity * meanContrastAlong(*m)) && levelsWithin(*m, normal);
+          if (!found) {
+            // A row or two where the texture hides the step: on along the curve.
+            if (++misses > kExtendMaxMisses) {
+              missed = true;
+              break;
+            }
+            current = steep ? cv::Point2d(predicted, next) : cv::Point2d(next, predicted);
+            continue;
+          }
+          misses = 0;
+          const cv::Point reached(static_cast<int>(std::lround(m->x)), static_cast<int>(std::lround(m->y)));
+          if (std::find(added.begin(), added.end(), reached) != added.end()) break;
+          // Another piece of the seam beside the crossing (not the end the trace started from).
+          bool beside_other_piece = false;
+          for (int dy = -kExtendBesidePx; dy <= kExtendBesidePx && !beside_other_piece; ++dy) {
+            for (int dx = -kExtendBesidePx; dx <= kExtendBesidePx && !beside_other_piece; ++dx) {
+              const cv::Point q(reached.x + dx, reached.y + dy);
+              beside_other_piece =
+                  inSeam(seam_rows, q) && std::max(std::abs(q.x - end.x), std::abs(q.y - end.y)) > 2 * kExtendBesidePx;
+            }
+          }
+          if (beside_other_piece) break;
+          // A few pixels of the seam's own edge on the way (what an edge detector kept of a
+          // weak stretch) are passed; running along it, the seam has closed on itself.
+          on_seam_run = inSeam(seam_rows, reached) ? on_seam_run + 1 : 0;
+          if (on_seam_run > kExtendMaxOnSeam) break;
+          cv::LineIterator line(previous, reached, 8);
+          for (int i = 0; i < line.count; ++i, ++line) {
+            if (i > 0 && !inSeam(seam_rows, line.pos())) added.push_back(line.pos());
+          }
+          previous = reached;
+          current = *m;
+          recent.push_back(current);
+          if (recent.size() > kExtendFitPoints) recent.pop_front();
+          step_ends.push_back(added.size());
+          crossings.push_back(current);
+          long_directions.push_back(fitLine(recent, kExtendFitPoints).second);
+          if (long_directions.size() > kExtendFitPoints &&
+              std::abs(long_directions.back().dot(long_directions[long_directions.size() - 1 - kExtendFitPoints])) <
+                  min_bend_cosine) {
+            bent = true;
+            break;
           }
         }
-        if (beside_other_piece) break;
-        // A few pixels of the seam's own edge on the way (what an edge detector kept of a
-        // weak stretch) are passed; running along it, the seam has closed on itself.
-        on_seam_run = inSeam(seam_rows, reached) ? on_seam_run + 1 : 0;
-        if (on_seam_run > kExtendMaxOnSeam) break;
-        cv::LineIterator line(previous, reached, 8);
-        for (int i = 0; i < line.count; ++i, ++line) {
-          if (i > 0 && !inSeam(seam_rows, line.pos())) added.push_back(line.pos());
-        }
-        previous = reached;
-        current = *m;
-        recent.push_back(current);
-        if (recent.size() > kExtendFitPoints) recent.pop_front();
-        step_ends.push_back(added.size());
-        long_directions.push_back(fitLine(recent, kExtendFitPoints).second);
-        if (long_directions.size() > kExtendFitPoints &&
-            std::abs(long_directions.back().dot(long_directions[long_directions.size() - 1 - kExtendFitPoints])) <
-                min_bend_cosine) {
-          bent = true;
+        // The last crossings before the trace stopped are where the step fades into what
+        // stopped it (the plate's outline, the texture): dropped; after a bend, the bend too.
+        const size_t trimmed = bent ? kExtendBendTrimmed : kExtendTrimmed;
+        const size_t kept = step_ends.size() > trimmed ? step_ends.size() - 1 - trimmed : 0;
+        added.resize(step_ends[kept]);
+        // A turn that runs into the seam soon after was across the plate to another side of
+        // it, along a texture edge: undone.
+        if (turn > 0 && !missed && !bent && kept < kTurnMinSteps) {
+          added.resize(turn_mark);
           break;
         }
+        if (!missed || turn >= kMaxCornerTurns) break;
+        // Where the step ends, a polyline's corner may turn it (session 16).
+        const cv::Point2d trace_end = crossings[kept];
+        const auto turned = turnCorner(trace_end, previous_direction);
+        if (!turned) break;
+        previous = cv::Point(static_cast<int>(std::lround(trace_end.x)), static_cast<int>(std::lround(trace_end.y)));
+        const cv::Point turn_start = previous;
+        auto nearEnds = [&](cv::Point q) {
+          return std::max(std::abs(q.x - end.x), std::abs(q.y - end.y)) <= 2 * kExtendBesidePx ||
+                 std::max(std::abs(q.x - turn_start.x), std::abs(q.y - turn_start.y)) <= 2 * kExtendBesidePx;
+        };
+        const size_t added_before_turn = added.size();
+        bool blocked = false;
+        int turn_on_seam = 0;
+        for (const cv::Point2d& crossing : turned->crossings) {
+          const cv::Point reached(static_cast<int>(std::lround(crossing.x)), static_cast<int>(std::lround(crossing.y)));
+          // The turn runs along the seam or into the trace: a loop closed, or back onto it. A
+          // few pixels of the seam's edge are passed (a hook of the edge into the corner).
+          turn_on_seam = inSeam(seam_rows, reached) && !nearEnds(reached) ? turn_on_seam + 1 : 0;
+          if (turn_on_seam > kExtendMaxOnSeam || std::find(added.begin(), added.end(), reached) != added.end()) {
+            blocked = true;
+            break;
+          }
+          cv::LineIterator line(previous, reached, 8);
+          for (int i = 0; i < line.count; ++i, ++line) {
+            if (i > 0 && !inSeam(seam_rows, line.pos())) added.push_back(line.pos());
+          }
+          previous = reached;
+        }
+        if (blocked) break;
+        turn_mark = added_before_turn;
+        recent.assign(turned->crossings.begin(), turned->crossings.end());
+        current = recent.back();
+        previous_direction = turned->direction;
+        seam_normal = turned->normal;
       }
-      // The last crossings before the trace stopped are where the step fades into what
-      // stopped it (the plate's outline, the texture): dropped; after a bend, the bend too.
-      const size_t trimmed = bent ? kExtendBendTrimmed : kExtendTrimmed;
-      added.resize(step_ends[step_ends.size() > trimmed ? step_ends.size() - 1 - trimmed : 0]);
     }
   }
   return added;

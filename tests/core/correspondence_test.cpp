@@ -521,6 +521,27 @@ TEST(Correspondence, ATraceThatBendsOffTheSeamIsCutBack) {
   expectAccuracy(errorsOf(runPsvs(arc, false)), "psvs step arc, texture 24");
 }
 
+// Where Canny keeps one side of a step polyline or square and loses the next, the trace turns
+// at the corner onto the next side (session 16): held-out stereo step polyline of texture 11,
+// 57.6 -> 99.6 % covered; PSVS step square of texture 10, 76.7 -> 99.3 %. Straight on past a
+// corner lies the outer plate; past a straight seam's end on the plate's outline, the
+// background: the straight seam of texture 24 is not turned along the outline (it was, 45 mm
+// off, without that check).
+TEST(Correspondence, ATraceTurnsAtACornerOfTheStepButNotOntoTheOutline) {
+  const SceneVariant texture11{11, 430.0, 28.0, 90.0, 15.0};
+  expectTargets(runStereo(SeamShape::kPolyline, SeamStyle::kStepEdge, {}, nullptr, texture11),
+                "stereo step polyline, texture 11");
+  PsvsCase square{SeamShape::kSquare, SeamStyle::kStepEdge};
+  square.variant = {10, 370.0, 12.0, -150.0, -30.0};
+  expectTargets(errorsOf(runPsvs(square, false)), "psvs step square, texture 10");
+  const SceneVariant texture24{24, 385.0, 9.0, -120.0, 65.0};
+  expectTargets(runStereo(SeamShape::kStraight, SeamStyle::kStepEdge, {}, nullptr, texture24),
+                "stereo step straight, texture 24");
+  PsvsCase straight{SeamShape::kStraight, SeamStyle::kStepEdge};
+  straight.variant = texture24;
+  expectTargets(errorsOf(runPsvs(straight, false)), "psvs step straight, texture 24");
+}
+
 // The other view's pixels along a polyline are chosen as one continuous track (chooseTrack),
 // not each nearest the last few measurements. On texture 22 of the unseen sweep a greedy
 // choice took the plate's outline where it crossed the rows at the polyline's start and
