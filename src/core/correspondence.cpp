@@ -1430,9 +1430,19 @@ bool isFreeEnd(const RowColumns& seam_rows, cv::Point end, cv::Point2d outward) 
 // crossings on its line. The grey level straight on past a corner is the outer plate's;
 // past a seam's end on the plate's outline it is the background's, and the outline passes
 // the other tests: within kTurnMaxAheadChange of the outer level, or no turn. The strongest
-// such direction is followed as above, up to kMaxCornerTurns times; a turned trace that
-// runs into the seam within kTurnMinSteps crossings went across the plate along a texture
-// edge and is undone. Returns the pixels added (8-connected to the ends).
+// such direction is followed as above; a turned trace that runs into the seam within
+// kTurnMinSteps crossings went across the plate along a texture edge and is undone.
+//
+// Before turning, a trace that ended on misses tries to bridge a weak stretch: the path over
+// the next kBridgeLengthPx px, within kBridgeHalfLanes quarter pixels to either side of the
+// trace's line and moving at most a quarter pixel sideways per pixel along, with the most
+// contrast of the seam's polarity (dynamic programming). It is taken when each half keeps
+// kBridgeMinHalfContrast..kExtendMaxContrast of the seam's contrast and its side levels
+// within kTurnMaxLevelChange, and the whole kExtendMinContrast..kBridgeMaxContrast (the
+// plate's outline, a stronger step with the background on one side, does not); its last
+// kBridgeTrimmedPx px, which may run on past a corner, are left to the trace, which goes on
+// from the path. Bridges and turns together: up to kMaxRestarts an end. Returns the pixels
+// added (8-connected to the ends).
 constexpr size_t kExtendFitPoints = 12;
 constexpr double kExtendGatePx = 1.0;
 constexpr double kExtendMinContrast = 0.6;
@@ -1446,7 +1456,11 @@ constexpr int kExtendBesidePx = 2;
 constexpr int kExtendAlongPx = 3;
 constexpr double kExtendMaxBendDeg = 20.0;
 constexpr size_t kExtendBendTrimmed = 8;
-constexpr int kMaxCornerTurns = 4;
+constexpr int kMaxRestarts = 8;
+constexpr int kBridgeLengthPx = 24, kBridgeHalfLanes = 16;
+constexpr double kBridgeMinHalfContrast = 0.5;
+constexpr double kBridgeMaxContrast = 1.25;
+constexpr int kBridgeTrimmedPx = 8;
 constexpr int kTurnBackPx = 2, kTurnAheadPx = 5;  // the corner's place about the trace's end
 constexpr int kTurnMinDeg = 45, kTurnMaxDeg = 135, kTurnStepDeg = 5;
 constexpr int kTurnStartPx = 3, kTurnLengthPx = 18;
@@ -1619,6 +1633,78 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
         return best;
       };
       size_t turn_mark = added.size();  // the size of `added` before the last turn
+      bool last_was_turn = false;
+      // Past a weak stretch: the path of the step over the next kBridgeLengthPx px that keeps
+      // the most contrast (dynamic programming over lateral offsets), taken when its mean
+      // contrast and levels are the seam's.
+      auto bridgeAhead = [&](const cv::Point2d& at, const cv::Point2d& travel) -> std::optional<Turned> {
+        const cv::Point2d along = travel / std::hypot(travel.x, travel.y);
+        cv::Point2d across(-along.y, along.x);
+        if (across.dot(seam_normal) < 0) across = -across;
+        constexpr int lanes = 2 * kBridgeHalfLanes + 1;
+        constexpr double lane_px = 0.25;
+        std::vector<double> score((kBridgeLengthPx + 1) * lanes, -1e18);
+        std::vector<signed char> from((kBridgeLengthPx + 1) * lanes, 0);
+        score[kBridgeHalfLanes] = 0;
+        auto at_cell = [&](int k, int j) { return at + k * along + (j - kBridgeHalfLanes) * lane_px * across; };
+        for (int k = 1; k <= kBridgeLengthPx; ++k) {
+          for (int j = 0; j < lanes; ++j) {
+            const cv::Point2d p = at_cell(k, j);
+            if (p.x < margin || p.y < margin || p.x >= grey.cols - margin || p.y >= grey.rows - margin)
+              return std::nullopt;
+            double best_before = -1e18;
+            signed char best_step = 0;
+            for (int dj = -1; dj <= 1; ++dj) {
+              if (j + dj < 0 || j + dj >= lanes) continue;
+              if (score[(k - 1) * lanes + j + dj] > best_before) {
+                best_before = score[(k - 1) * lanes + j + dj];
+                best_step = static_cast<signed char>(dj);
+              }
+            }
+            score[k * lanes + j] = best_before + polarity * crossContrast(grey, p, across, profile);
+            from[k * lanes + j] = best_step;
+          }
+        }
+        int best_lane = 0;
+        for (int j = 1; j < lanes; ++j)
+          if (score[kBridgeLengthPx * lanes + j] > score[kBridgeLengthPx * lanes + best_lane]) best_lane = j;
+        std::vector<cv::Point2d> path(kBridgeLengthPx + 1);
+        std::vector<double> contrasts(kBridgeLengthPx + 1, 0);
+        for (int k = kBridgeLengthPx, j = best_lane; k >= 0; --k) {
+          path[k] = at_cell(k, j);
+          if (k > 0) contrasts[k] = score[k * lanes + j] - score[(k - 1) * lanes + j + from[k * lanes + j]];
+          j += k > 0 ? from[k * lanes + j] : 0;
+        }
+        // Each half of the path keeps the seam's contrast and side levels; the plate's outline
+        // (a stronger step, the background on one side) does not.
+        const int half = kBridgeLengthPx / 2;
+        const double allowed = kTurnMaxLevelChange * seam_contrast;
+        double total = 0;
+        for (int part = 0; part < 2; ++part) {
+          double contrast_sum = 0, minus_sum = 0, plus_sum = 0;
+          const int first = part == 0 ? 1 : half + 1, last = part == 0 ? half : kBridgeLengthPx;
+          for (int k = first; k <= last; ++k) {
+            contrast_sum += contrasts[k];
+            const auto [minus, plus] = sideLevels(path[k], across);
+            minus_sum += minus;
+            plus_sum += plus;
+          }
+          const int count = last - first + 1;
+          total += contrast_sum;
+          if (contrast_sum / count < kBridgeMinHalfContrast * seam_contrast ||
+              contrast_sum / count > kExtendMaxContrast * seam_contrast ||
+              std::abs(minus_sum / count - minus_level) > allowed || std::abs(plus_sum / count - plus_level) > allowed)
+            return std::nullopt;
+        }
+        const double mean = total / kBridgeLengthPx;
+        if (mean < kExtendMinContrast * seam_contrast || mean > kBridgeMaxContrast * seam_contrast) return std::nullopt;
+        cv::Point2d direction = path[kBridgeLengthPx] - path[kBridgeLengthPx - kExtendFitPoints];
+        direction /= std::hypot(direction.x, direction.y);
+        cv::Point2d normal(-direction.y, direction.x);
+        if (normal.dot(across) < 0) normal = -normal;
+        // The path's last px may run on past a corner: the trace goes on from before them.
+        return Turned{at, direction, normal, std::vector<cv::Point2d>(path.begin() + 1, path.end() - kBridgeTrimmedPx)};
+      };
       for (int turn = 0;; ++turn) {
         int on_seam_run = 0, misses = 0;
         std::vector<size_t> step_ends{added.size()};  // the size of `added` after each step
@@ -1716,14 +1802,16 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
         added.resize(step_ends[kept]);
         // A turn that runs into the seam soon after was across the plate to another side of
         // it, along a texture edge: undone.
-        if (turn > 0 && !missed && !bent && kept < kTurnMinSteps) {
+        if (turn > 0 && last_was_turn && !missed && !bent && kept < kTurnMinSteps) {
           added.resize(turn_mark);
           break;
         }
-        if (!missed || turn >= kMaxCornerTurns) break;
+        if (!missed || turn >= kMaxRestarts) break;
         // Where the step ends, a polyline's corner may turn it (session 16).
         const cv::Point2d trace_end = crossings[kept];
-        const auto turned = turnCorner(trace_end, previous_direction);
+        auto turned = bridgeAhead(trace_end, previous_direction);
+        last_was_turn = !turned;
+        if (!turned) turned = turnCorner(trace_end, previous_direction);
         if (!turned) break;
         previous = cv::Point(static_cast<int>(std::lround(trace_end.x)), static_cast<int>(std::lround(trace_end.y)));
         const cv::Point turn_start = previous;
@@ -1739,7 +1827,10 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
           // The turn runs along the seam or into the trace: a loop closed, or back onto it. A
           // few pixels of the seam's edge are passed (a hook of the edge into the corner).
           turn_on_seam = inSeam(seam_rows, reached) && !nearEnds(reached) ? turn_on_seam + 1 : 0;
-          if (turn_on_seam > kExtendMaxOnSeam || std::find(added.begin(), added.end(), reached) != added.end()) {
+          if (reached == previous) continue;
+          if (turn_on_seam > kExtendMaxOnSeam ||
+              std::find(added.begin(), added.begin() + static_cast<long>(added_before_turn), reached) !=
+                  added.begin() + static_cast<long>(added_before_turn)) {
             blocked = true;
             break;
           }
@@ -1967,6 +2058,8 @@ size_t dropOffsetSpikes(std::vector<MatchedPoint>& points, bool closed) {
   points.resize(kept);
   return n - kept;
 }
+
+constexpr double kMinKeptShare = 0.1;  // of a polyline's pixels output, or it is dropped
 
 }  // namespace
 
@@ -3124,6 +3217,13 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
       result.dropped_points += static_cast<int>(n);
     }
     result.dropped_points += static_cast<int>(dropOffsetSpikes(kept, polyline.closed));
+    // A polyline the tests leave under kMinKeptShare of its pixels to is mostly off the seam (a
+    // spur of texture edges): the points left are where the texture passed them, not the seam
+    // (session 16: the stereo step square of texture 2 kept 2 of a 109-px spur, 16.6 mm off).
+    if (!kept.empty() && static_cast<double>(kept.size()) < kMinKeptShare * static_cast<double>(n)) {
+      result.dropped_points += static_cast<int>(kept.size());
+      kept.clear();
+    }
     if (!kept.empty()) result.polylines.push_back(std::move(kept));
   }
   if (measured_total == 0) {

@@ -542,6 +542,18 @@ TEST(Correspondence, ATraceTurnsAtACornerOfTheStepButNotOntoTheOutline) {
   expectTargets(errorsOf(runPsvs(straight, false)), "psvs step straight, texture 24");
 }
 
+// A weak stretch where the trace stops is bridged by the path of most contrast over the next
+// 24 px when both its halves keep the seam's contrast and levels (session 16): the PSVS step
+// polyline of texture 3, 43.3 -> 97.2 % covered, and of texture 25, 61.1 -> 98.1 %.
+TEST(Correspondence, AWeakStretchOfAStepIsBridgedAlongItsStrongestPath) {
+  PsvsCase texture3{SeamShape::kPolyline, SeamStyle::kStepEdge};
+  texture3.variant = {3, 440.0, 30.0, -30.0, 35.0};
+  expectTargets(errorsOf(runPsvs(texture3, false)), "psvs step polyline, texture 3");
+  PsvsCase texture25{SeamShape::kPolyline, SeamStyle::kStepEdge};
+  texture25.variant = {25, 415.0, 26.0, 30.0, -25.0};
+  expectTargets(errorsOf(runPsvs(texture25, false)), "psvs step polyline, texture 25");
+}
+
 // The other view's pixels along a polyline are chosen as one continuous track (chooseTrack),
 // not each nearest the last few measurements. On texture 22 of the unseen sweep a greedy
 // choice took the plate's outline where it crossed the rows at the polyline's start and
