@@ -1441,8 +1441,9 @@ bool isFreeEnd(const RowColumns& seam_rows, cv::Point end, cv::Point2d outward) 
 // within kTurnMaxLevelChange, and the whole kExtendMinContrast..kBridgeMaxContrast (the
 // plate's outline, a stronger step with the background on one side, does not); its last
 // kBridgeTrimmedPx px, which may run on past a corner, are left to the trace, which goes on
-// from the path. Bridges and turns together: up to kMaxRestarts an end. Returns the pixels
-// added (8-connected to the ends).
+// from the path. After a bend the bridge starts where the bend's crossings were dropped,
+// along the seam's long line before it. Bridges and turns together: up to kMaxRestarts an
+// end. Returns the pixels added (8-connected to the ends).
 constexpr size_t kExtendFitPoints = 12;
 constexpr double kExtendGatePx = 1.0;
 constexpr double kExtendMinContrast = 0.6;
@@ -1806,12 +1807,21 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
           added.resize(turn_mark);
           break;
         }
-        if (!missed || turn >= kMaxRestarts) break;
-        // Where the step ends, a polyline's corner may turn it (session 16).
+        if (!(missed || bent) || turn >= kMaxRestarts) break;
+        // Where the step ends, a weak stretch may be bridged or a polyline's corner turn it
+        // (session 16); past a bend, only bridged.
         const cv::Point2d trace_end = crossings[kept];
+        if (bent) {
+          // Past the bend, along the seam's line before it.
+          cv::Point2d before_bend = long_directions[kept];
+          if (before_bend.dot(previous_direction) < 0) before_bend = -before_bend;
+          previous_direction = before_bend;
+          const cv::Point2d normal(-before_bend.y, before_bend.x);
+          seam_normal = normal.dot(seam_normal) < 0 ? -normal : normal;
+        }
         auto turned = bridgeAhead(trace_end, previous_direction);
         last_was_turn = !turned;
-        if (!turned) turned = turnCorner(trace_end, previous_direction);
+        if (!turned && !bent) turned = turnCorner(trace_end, previous_direction);
         if (!turned) break;
         previous = cv::Point(static_cast<int>(std::lround(trace_end.x)), static_cast<int>(std::lround(trace_end.y)));
         const cv::Point turn_start = previous;
