@@ -1634,6 +1634,7 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
         return best;
       };
       size_t turn_mark = added.size();  // the size of `added` before the last turn
+      int steps_taken = 0;              // rows or columns followed from this end, max_steps at most
       bool last_was_turn = false;
       // Past a weak stretch: the path of the step over the next kBridgeLengthPx px that keeps
       // the most contrast (dynamic programming over lateral offsets), taken when its mean
@@ -1713,7 +1714,7 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
         // The long line's direction after each step, from the end's own crossings on.
         std::vector<cv::Point2d> long_directions{fitLine(recent, kExtendFitPoints).second};
         bool bent = false, missed = false;
-        for (int step = 0; step < max_steps; ++step) {
+        for (; steps_taken < max_steps; ++steps_taken) {
           // A line through the last few crossings: short enough to follow a bend.
           auto [centre, direction] = fitLine(recent, kExtendPredictPoints);
           if (direction.dot(previous_direction) < 0) direction = -direction;
@@ -1822,7 +1823,8 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
         auto turned = bridgeAhead(trace_end, previous_direction);
         last_was_turn = !turned;
         if (!turned && !bent) turned = turnCorner(trace_end, previous_direction);
-        if (!turned) break;
+        // The bridge's or turn's crossings count against the end's max_steps too.
+        if (!turned || steps_taken + static_cast<int>(turned->crossings.size()) > max_steps) break;
         previous = cv::Point(static_cast<int>(std::lround(trace_end.x)), static_cast<int>(std::lround(trace_end.y)));
         const cv::Point turn_start = previous;
         auto nearEnds = [&](cv::Point q) {
@@ -1852,6 +1854,7 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
         }
         if (blocked) break;
         turn_mark = added_before_turn;
+        steps_taken += static_cast<int>(turned->crossings.size());
         recent.assign(turned->crossings.begin(), turned->crossings.end());
         current = recent.back();
         previous_direction = turned->direction;

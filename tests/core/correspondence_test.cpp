@@ -533,7 +533,18 @@ TEST(Correspondence, ATraceTurnsAtACornerOfTheStepButNotOntoTheOutline) {
                 "stereo step polyline, texture 11");
   PsvsCase square{SeamShape::kSquare, SeamStyle::kStepEdge};
   square.variant = {10, 370.0, 12.0, -150.0, -30.0};
-  expectTargets(errorsOf(runPsvs(square, false)), "psvs step square, texture 10");
+  const auto turned = runPsvs(square, false);
+  expectTargets(errorsOf(turned), "psvs step square, texture 10");
+  // The rows a turn follows count against follow_ends_px: with 15, no turn fits.
+  PsvsRunEdits short_follow;
+  short_follow.options.follow_ends_px = 15;
+  const auto unturned = runPsvs(square, false, nullptr, short_follow);
+  ASSERT_EQ(turned.size(), 1u);
+  ASSERT_EQ(unturned.size(), 1u);
+  std::printf("followed %d px, %d px with follow_ends_px 15 (covers %.1f %%)\n",
+              turned[0].correspondence.followed_pixels, unturned[0].correspondence.followed_pixels,
+              100 * unturned[0].error.coverage);
+  EXPECT_LT(unturned[0].error.coverage, 0.9);
   const SceneVariant texture24{24, 385.0, 9.0, -120.0, 65.0};
   expectTargets(runStereo(SeamShape::kStraight, SeamStyle::kStepEdge, {}, nullptr, texture24),
                 "stereo step straight, texture 24");
