@@ -1481,6 +1481,22 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
     if (!crossing) return std::nullopt;
     return steep ? cv::Point2d(crossing->position, pixel.y) : cv::Point2d(pixel.x, crossing->position);
   };
+  auto rounded = [](const cv::Point2d& p) {
+    return cv::Point(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
+  };
+  auto insideMargin = [&](const cv::Point2d& p) {
+    return p.x >= margin && p.y >= margin && p.x < grey.cols - margin && p.y < grey.rows - margin;
+  };
+  // Where the line through `centre` along `direction` crosses row (steep) or column `next`,
+  // and the pixel there.
+  auto lineAt = [](const cv::Point2d& centre, const cv::Point2d& direction, bool steep, int next) {
+    return steep ? centre.x + direction.x * (next - centre.y) / direction.y
+                 : centre.y + direction.y * (next - centre.x) / direction.x;
+  };
+  auto pixelAt = [](bool steep, int next, double crossing) {
+    const int rounded_crossing = static_cast<int>(std::lround(crossing));
+    return steep ? cv::Point(rounded_crossing, next) : cv::Point(next, rounded_crossing);
+  };
   // The grey levels 2-3 px on either side of the seam (a step's two surfaces).
   auto sideLevels = [&](const cv::Point2d& at, const cv::Point2d& normal) {
     std::pair<double, double> levels{0, 0};
@@ -1489,6 +1505,13 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
       levels.second += 0.5 * bilinear(grey, at.x + d * normal.x, at.y + d * normal.y);
     }
     return levels;
+  };
+  // The pixels from `from` (excluded) to `to`, 8-connected, that are not the seam's already.
+  auto addLine = [&](cv::Point from, cv::Point to) {
+    cv::LineIterator line(from, to, 8);
+    for (int i = 0; i < line.count; ++i, ++line) {
+      if (i > 0 && !inSeam(seam_rows, line.pos())) added.push_back(line.pos());
+    }
   };
   for (const auto& polyline : ordered) {
     if (polyline.closed || polyline.pixels.size() < kExtendFitPoints) continue;
@@ -1561,7 +1584,7 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
       // same plates on the same sides of the travel (a seam divides two plates), so the same
       // polarity about the travel and the same side levels.
       struct Turned {
-        cv::Point2d corner, direction, normal;
+        cv::Point2d direction, normal;
         std::vector<cv::Point2d> crossings;
       };
       // The mean grey level of a square kAheadHalfPx around kAheadPx on from `corner`.
@@ -1580,6 +1603,7 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
         const double allowed = kTurnMaxLevelChange * seam_contrast;
         for (int overshoot = -kTurnBackPx; overshoot <= kTurnAheadPx; ++overshoot) {
           const cv::Point2d corner = at + overshoot * along;
+          const double ahead_level = aheadLevel(corner, along);
           for (int angle = kTurnMinDeg; angle <= kTurnMaxDeg; angle += kTurnStepDeg) {
             for (const int side : {-1, 1}) {
               const double radians = side * angle * CV_PI / 180.0;
@@ -1591,7 +1615,7 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
               bool inside = true;
               for (int t = kTurnStartPx; t <= kTurnLengthPx && inside; ++t) {
                 const cv::Point2d p = corner + t * ray;
-                inside = p.x >= margin && p.y >= margin && p.x < grey.cols - margin && p.y < grey.rows - margin;
+                inside = insideMargin(p);
                 if (!inside) break;
                 const double contrast = polarity * crossContrast(grey, p, normal, profile);
                 contrast_sum += contrast;
@@ -1609,20 +1633,17 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
               // Straight on past a corner lies the plate on its outer side; past the seam's end
               // on the plate's outline, the background.
               const double outer_level = ray.dot(seam_normal) > 0 ? minus_level : plus_level;
-              if (!(std::abs(aheadLevel(corner, along) - outer_level) <= kTurnMaxAheadChange * seam_contrast)) continue;
+              if (!(std::abs(ahead_level - outer_level) <= kTurnMaxAheadChange * seam_contrast)) continue;
               // The crossings along the new side, a row (or column) at a time, each within
               // the gate of the ray.
-              Turned candidate{corner, ray, normal, {}};
+              Turned candidate{ray, normal, {}};
               const bool steep = std::abs(ray.y) >= 0.5;
               const double sign = (steep ? ray.y : ray.x) > 0 ? 1.0 : -1.0;
               for (int t = kTurnStartPx; t <= kTurnLengthPx; ++t) {
                 const int next =
                     static_cast<int>(std::lround(steep ? corner.y : corner.x)) + static_cast<int>(sign) * t;
-                const double predicted =
-                    steep ? corner.x + ray.x * (next - corner.y) / ray.y : corner.y + ray.y * (next - corner.x) / ray.x;
-                const cv::Point pixel = steep ? cv::Point(static_cast<int>(std::lround(predicted)), next)
-                                              : cv::Point(next, static_cast<int>(std::lround(predicted)));
-                const auto m = measure(pixel, steep, predicted);
+                const double predicted = lineAt(corner, ray, steep, next);
+                const auto m = measure(pixelAt(steep, next, predicted), steep, predicted);
                 if (m && std::abs((*m - corner).dot(normal)) <= kExtendGatePx) candidate.crossings.push_back(*m);
               }
               if (candidate.crossings.size() < kTurnMinCrossings) continue;
@@ -1652,8 +1673,7 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
         for (int k = 1; k <= kBridgeLengthPx; ++k) {
           for (int j = 0; j < lanes; ++j) {
             const cv::Point2d p = at_cell(k, j);
-            if (p.x < margin || p.y < margin || p.x >= grey.cols - margin || p.y >= grey.rows - margin)
-              return std::nullopt;
+            if (!insideMargin(p)) return std::nullopt;
             double best_before = -1e18;
             signed char best_step = 0;
             for (int dj = -1; dj <= 1; ++dj) {
@@ -1705,7 +1725,7 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
         cv::Point2d normal(-direction.y, direction.x);
         if (normal.dot(across) < 0) normal = -normal;
         // The path's last px may run on past a corner: the trace goes on from before them.
-        return Turned{at, direction, normal, std::vector<cv::Point2d>(path.begin() + 1, path.end() - kBridgeTrimmedPx)};
+        return Turned{direction, normal, std::vector<cv::Point2d>(path.begin() + 1, path.end() - kBridgeTrimmedPx)};
       };
       for (int turn = 0;; ++turn) {
         int on_seam_run = 0, misses = 0;
@@ -1713,7 +1733,8 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
         std::vector<cv::Point2d> crossings{current};  // the crossing after each step
         // The long line's direction after each step, from the end's own crossings on.
         std::vector<cv::Point2d> long_directions{fitLine(recent, kExtendFitPoints).second};
-        bool bent = false, missed = false;
+        // Why the trace stopped: the image's margin or max_steps unless one of the others.
+        enum class Stop { kLimit, kMissed, kBent, kSeam } stop = Stop::kLimit;
         for (; steps_taken < max_steps; ++steps_taken) {
           // A line through the last few crossings: short enough to follow a bend.
           auto [centre, direction] = fitLine(recent, kExtendPredictPoints);
@@ -1723,16 +1744,11 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
           // The next row (or column), and the crossing the line predicts there.
           const int next = static_cast<int>(std::lround(steep ? current.y : current.x)) +
                            ((steep ? direction.y : direction.x) > 0 ? 1 : -1);
-          const double predicted = steep ? centre.x + direction.x * (next - centre.y) / direction.y
-                                         : centre.y + direction.y * (next - centre.x) / direction.x;
+          const double predicted = lineAt(centre, direction, steep, next);
           const auto [long_centre, long_direction] = fitLine(recent, kExtendFitPoints);
-          const double long_predicted =
-              steep ? long_centre.x + long_direction.x * (next - long_centre.y) / long_direction.y
-                    : long_centre.y + long_direction.y * (next - long_centre.x) / long_direction.x;
-          const cv::Point pixel = steep ? cv::Point(static_cast<int>(std::lround(predicted)), next)
-                                        : cv::Point(next, static_cast<int>(std::lround(predicted)));
-          if (pixel.x < margin || pixel.y < margin || pixel.x >= grey.cols - margin || pixel.y >= grey.rows - margin)
-            break;
+          const double long_predicted = lineAt(long_centre, long_direction, steep, next);
+          const cv::Point pixel = pixelAt(steep, next, predicted);
+          if (!insideMargin(pixel)) break;
           // The normal keeps the side it had, so a step's contrast keeps its sign.
           cv::Point2d normal(-direction.y, direction.x);
           if (normal.dot(seam_normal) < 0) normal = -normal;
@@ -1756,15 +1772,18 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
           if (!found) {
             // A row or two where the texture hides the step: on along the curve.
             if (++misses > kExtendMaxMisses) {
-              missed = true;
+              stop = Stop::kMissed;
               break;
             }
             current = steep ? cv::Point2d(predicted, next) : cv::Point2d(next, predicted);
             continue;
           }
           misses = 0;
-          const cv::Point reached(static_cast<int>(std::lround(m->x)), static_cast<int>(std::lround(m->y)));
-          if (std::find(added.begin(), added.end(), reached) != added.end()) break;
+          const cv::Point reached = rounded(*m);
+          if (std::find(added.begin(), added.end(), reached) != added.end()) {
+            stop = Stop::kSeam;
+            break;
+          }
           // Another piece of the seam beside the crossing (not the end the trace started from).
           bool beside_other_piece = false;
           for (int dy = -kExtendBesidePx; dy <= kExtendBesidePx && !beside_other_piece; ++dy) {
@@ -1774,15 +1793,18 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
                   inSeam(seam_rows, q) && std::max(std::abs(q.x - end.x), std::abs(q.y - end.y)) > 2 * kExtendBesidePx;
             }
           }
-          if (beside_other_piece) break;
+          if (beside_other_piece) {
+            stop = Stop::kSeam;
+            break;
+          }
           // A few pixels of the seam's own edge on the way (what an edge detector kept of a
           // weak stretch) are passed; running along it, the seam has closed on itself.
           on_seam_run = inSeam(seam_rows, reached) ? on_seam_run + 1 : 0;
-          if (on_seam_run > kExtendMaxOnSeam) break;
-          cv::LineIterator line(previous, reached, 8);
-          for (int i = 0; i < line.count; ++i, ++line) {
-            if (i > 0 && !inSeam(seam_rows, line.pos())) added.push_back(line.pos());
+          if (on_seam_run > kExtendMaxOnSeam) {
+            stop = Stop::kSeam;
+            break;
           }
+          addLine(previous, reached);
           previous = reached;
           current = *m;
           recent.push_back(current);
@@ -1793,22 +1815,23 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
           if (long_directions.size() > kExtendFitPoints &&
               std::abs(long_directions.back().dot(long_directions[long_directions.size() - 1 - kExtendFitPoints])) <
                   min_bend_cosine) {
-            bent = true;
+            stop = Stop::kBent;
             break;
           }
         }
         // The last crossings before the trace stopped are where the step fades into what
         // stopped it (the plate's outline, the texture): dropped; after a bend, the bend too.
+        const bool bent = stop == Stop::kBent;
         const size_t trimmed = bent ? kExtendBendTrimmed : kExtendTrimmed;
         const size_t kept = step_ends.size() > trimmed ? step_ends.size() - 1 - trimmed : 0;
         added.resize(step_ends[kept]);
         // A turn that runs into the seam soon after was across the plate to another side of
         // it, along a texture edge: undone.
-        if (turn > 0 && last_was_turn && !missed && !bent && kept < kTurnMinSteps) {
+        if (turn > 0 && last_was_turn && stop == Stop::kSeam && kept < kTurnMinSteps) {
           added.resize(turn_mark);
           break;
         }
-        if (!(missed || bent) || turn >= kMaxRestarts) break;
+        if (!(stop == Stop::kMissed || bent) || turn >= kMaxRestarts) break;
         // Where the step ends, a weak stretch may be bridged or a polyline's corner turn it
         // (session 16); past a bend, only bridged.
         const cv::Point2d trace_end = crossings[kept];
@@ -1825,7 +1848,7 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
         if (!turned && !bent) turned = turnCorner(trace_end, previous_direction);
         // The bridge's or turn's crossings count against the end's max_steps too.
         if (!turned || steps_taken + static_cast<int>(turned->crossings.size()) > max_steps) break;
-        previous = cv::Point(static_cast<int>(std::lround(trace_end.x)), static_cast<int>(std::lround(trace_end.y)));
+        previous = rounded(trace_end);
         const cv::Point turn_start = previous;
         auto nearEnds = [&](cv::Point q) {
           return std::max(std::abs(q.x - end.x), std::abs(q.y - end.y)) <= 2 * kExtendBesidePx ||
@@ -1835,7 +1858,7 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
         bool blocked = false;
         int turn_on_seam = 0;
         for (const cv::Point2d& crossing : turned->crossings) {
-          const cv::Point reached(static_cast<int>(std::lround(crossing.x)), static_cast<int>(std::lround(crossing.y)));
+          const cv::Point reached = rounded(crossing);
           // The turn runs along the seam or into the trace: a loop closed, or back onto it. A
           // few pixels of the seam's edge are passed (a hook of the edge into the corner).
           turn_on_seam = inSeam(seam_rows, reached) && !nearEnds(reached) ? turn_on_seam + 1 : 0;
@@ -1846,10 +1869,7 @@ std::vector<cv::Point> followSeamEnds(const cv::Mat& grey, const std::vector<Ord
             blocked = true;
             break;
           }
-          cv::LineIterator line(previous, reached, 8);
-          for (int i = 0; i < line.count; ++i, ++line) {
-            if (i > 0 && !inSeam(seam_rows, line.pos())) added.push_back(line.pos());
-          }
+          addLine(previous, reached);
           previous = reached;
         }
         if (blocked) break;
@@ -3230,9 +3250,10 @@ Result<SeamCorrespondence> correspondSeam(const ViewImages& images, const std::v
       result.dropped_points += static_cast<int>(n);
     }
     result.dropped_points += static_cast<int>(dropOffsetSpikes(kept, polyline.closed));
-    // A polyline the tests leave under kMinKeptShare of its pixels to is mostly off the seam (a
-    // spur of texture edges): the points left are where the texture passed them, not the seam
-    // (session 16: the stereo step square of texture 2 kept 2 of a 109-px spur, 16.6 mm off).
+    // A polyline that outputs points for under kMinKeptShare of its pixels is mostly off the
+    // seam (a spur of texture edges): the points left are where the texture passed the tests,
+    // not the seam (session 16: the stereo step square of texture 2 kept 2 of a 109-px spur,
+    // 16.6 mm off).
     if (!kept.empty() && static_cast<double>(kept.size()) < kMinKeptShare * static_cast<double>(n)) {
       result.dropped_points += static_cast<int>(kept.size());
       kept.clear();

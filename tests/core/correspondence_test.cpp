@@ -535,15 +535,18 @@ TEST(Correspondence, ATraceTurnsAtACornerOfTheStepButNotOntoTheOutline) {
   square.variant = {10, 370.0, 12.0, -150.0, -30.0};
   const auto turned = runPsvs(square, false);
   expectTargets(errorsOf(turned), "psvs step square, texture 10");
-  // The rows a turn follows count against follow_ends_px: with 15, no turn fits.
+  // The rows a turn follows count against follow_ends_px: with 10, no turn (11 crossings at
+  // least) fits, and the trace stops before it; nothing is followed (33 px when each turn
+  // had a budget of its own).
   PsvsRunEdits short_follow;
-  short_follow.options.follow_ends_px = 15;
+  short_follow.options.follow_ends_px = 10;
   const auto unturned = runPsvs(square, false, nullptr, short_follow);
   ASSERT_EQ(turned.size(), 1u);
   ASSERT_EQ(unturned.size(), 1u);
-  std::printf("followed %d px, %d px with follow_ends_px 15 (covers %.1f %%)\n",
+  std::printf("followed %d px, %d px with follow_ends_px 10 (covers %.1f %%)\n",
               turned[0].correspondence.followed_pixels, unturned[0].correspondence.followed_pixels,
               100 * unturned[0].error.coverage);
+  EXPECT_EQ(unturned[0].correspondence.followed_pixels, 0);
   EXPECT_LT(unturned[0].error.coverage, 0.9);
   const SceneVariant texture24{24, 385.0, 9.0, -120.0, 65.0};
   expectTargets(runStereo(SeamShape::kStraight, SeamStyle::kStepEdge, {}, nullptr, texture24),
@@ -556,6 +559,7 @@ TEST(Correspondence, ATraceTurnsAtACornerOfTheStepButNotOntoTheOutline) {
 // A weak stretch where the trace stops is bridged by the path of most contrast over the next
 // 24 px when both its halves keep the seam's contrast and levels (session 16): the PSVS step
 // polyline of texture 3, 43.3 -> 97.2 % covered, and of texture 25, 61.1 -> 98.1 %.
+// A texture spur the bridges reach is not output.
 TEST(Correspondence, AWeakStretchOfAStepIsBridgedAlongItsStrongestPath) {
   PsvsCase texture3{SeamShape::kPolyline, SeamStyle::kStepEdge};
   texture3.variant = {3, 440.0, 30.0, -30.0, 35.0};
@@ -563,6 +567,14 @@ TEST(Correspondence, AWeakStretchOfAStepIsBridgedAlongItsStrongestPath) {
   PsvsCase texture25{SeamShape::kPolyline, SeamStyle::kStepEdge};
   texture25.variant = {25, 415.0, 26.0, 30.0, -25.0};
   expectTargets(errorsOf(runPsvs(texture25, false)), "psvs step polyline, texture 25");
+  // With the bridges, the stereo step square of texture 2 kept 2 points of a 109-px texture
+  // spur, 16.6 mm off; a polyline that outputs under a tenth of its pixels is dropped (the
+  // square still misses the 1 mm target: 2.0 mm at a broken corner).
+  const SceneVariant texture2{2, 360.0, 15.0, 60.0, -20.0};
+  const auto square = runStereo(SeamShape::kSquare, SeamStyle::kStepEdge, {}, nullptr, texture2);
+  ASSERT_EQ(square.size(), 1u);
+  EXPECT_LT(square[0].max, 2.5) << "stereo step square, texture 2";
+  EXPECT_GE(square[0].coverage, kMinCoverage) << "stereo step square, texture 2";
 }
 
 // The other view's pixels along a polyline are chosen as one continuous track (chooseTrack),
